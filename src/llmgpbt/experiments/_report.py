@@ -1,0 +1,104 @@
+"""Figures, CSV and the Markdown report of an experiment."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from ._stats import Curve, episodes_to_reach, mann_whitney, mean_curve, summarise_arm
+from ._suite import Experiment
+
+__all__ = ["write_report", "reach_threshold"]
+
+#: fitness "near the optimum" per scenario (the optimum of scenario 1 is about -15.0)
+_REACH = {1: -15.5, 2: -25.0, 3: -60.0}
+
+
+def reach_threshold(scenario: int) -> float:
+    return _REACH.get(scenario, -20.0)
+
+
+def _curve(result: dict) -> Curve:
+    pts = result["curve"]
+    return Curve(tuple(int(p[0]) for p in pts), tuple(float(p[1]) for p in pts))
+
+
+def _fmt(x: float | None, digits: int = 0) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return f"{x:,.{digits}f}"
+
+
+def _plot(path: Path, title: str, arms: list[tuple[str, list[Curve]]], threshold: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    for label, curves in arms:
+        grid, mean, low, high = mean_curve(curves)
+        (line,) = ax.plot(grid, mean, label=f"{label} (n={len(curves)})")
+        ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.2, linewidth=0)
+    ax.axhline(threshold, color="grey", linestyle=":", linewidth=1, label=f"threshold {threshold}")
+    lo = min(min(min(c.best) for c in cs) for _, cs in arms)
+    ax.set_ylim(max(lo, threshold - 120), threshold + 0.15 * (abs(threshold) + 10))
+    ax.set_xlabel("episodes (simulations, filter included)")
+    ax.set_ylabel("best fitness (mean over runs, band: IQR)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_report(exp: Experiment, arm_results: dict[str, list[dict]], out: Path) -> Path:
+    """Write ``out/<exp>/``: one PNG per panel, curves.csv, summary.csv, report.md; returns report.md."""
+    d = out / exp.name
+    d.mkdir(parents=True, exist_ok=True)
+    lines = [f"# {exp.name}: {exp.title}", ""]
+    with open(d / "curves.csv", "w", newline="") as fh, open(d / "summary.csv", "w", newline="") as sh:
+        cw = csv.writer(fh)
+        cw.writerow(["panel", "arm", "seed", "generation", "episodes", "best_fitness"])
+        sw = csv.writer(sh)
+        sw.writerow(["panel", "arm", "runs", "final_mean", "final_sd", "success_rate", "reach_threshold",
+                     "reach_median", "reach_q1", "reach_q3", "never_reached", "episodes_mean", "U_vs_first", "p_vs_first"])
+        for p_index, (panel, arms) in enumerate(exp.panels):
+            scenario = arms[0].spec.scenario
+            threshold = reach_threshold(scenario)
+            lines += [f"## {panel}", "", f"![{panel}]({exp.name}-{p_index + 1}.png)", "",
+                      f"Threshold near the optimum: {threshold} (scenario {scenario}); success = the run's best "
+                      "tree completes the task and reaches the threshold.", "",
+                      "| arm | runs | final best (mean ± sd) | success | episodes to threshold: median [IQR] | never | episodes per run | Mann-Whitney vs first arm |",
+                      "|---|---|---|---|---|---|---|---|"]
+            plotted = []
+            first_finals: list[float] | None = None
+            for arm in arms:
+                results = arm_results[f"{panel}/{arm.label}"]
+                curves = [_curve(r) for r in results]
+                finals = [r["final_best"] for r in results]
+                reach = [episodes_to_reach(c, threshold) for c in curves]
+                success = [bool(r.get("completed")) and r["final_best"] >= threshold for r in results]
+                s = summarise_arm(finals, success, reach, [r["episodes"] for r in results])
+                if first_finals is None:
+                    first_finals, u, pval = finals, math.nan, math.nan
+                    test = "-"
+                else:
+                    u, pval = mann_whitney(finals, first_finals)
+                    test = f"U={_fmt(u, 1)}, p={pval:.3g}" if not math.isnan(pval) else "-"
+                reach_txt = "-" if s.reach_median is None else f"{_fmt(s.reach_median)} [{_fmt(s.reach_q1)}, {_fmt(s.reach_q3)}]"
+                lines.append(f"| {arm.label} | {s.runs} | {s.final_mean:.2f} ± {s.final_sd:.2f} | {s.success_rate:.0%} | "
+                             f"{reach_txt} | {s.never_reached} | {_fmt(s.episodes_mean)} | {test} |")
+                sw.writerow([panel, arm.label, s.runs, s.final_mean, s.final_sd, s.success_rate, threshold,
+                             s.reach_median, s.reach_q1, s.reach_q3, s.never_reached, s.episodes_mean, u, pval])
+                for r, c in zip(results, curves):
+                    for g, (e, b) in enumerate(zip(c.episodes, c.best)):
+                        cw.writerow([panel, arm.label, r["spec"]["seed"], g, e, b])
+                plotted.append((arm.label, curves))
+            _plot(d / f"{exp.name}-{p_index + 1}.png", f"{exp.name}: {panel}", plotted, threshold)
+            lines.append("")
+    report = d / "report.md"
+    report.write_text("\n".join(lines) + "\n")
+    return report
