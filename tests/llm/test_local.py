@@ -154,6 +154,7 @@ def test_missing_model_package_is_a_clear_error(monkeypatch):
 # ------------------------------------------------------- with the model
 
 
+@pytest.mark.slow
 def test_grammar_trees_are_all_valid(provider):
     grammar = build_gbnf(ACTIONS, CONDITIONS, max_depth=4, max_children=6)
     answers = provider.generate(
@@ -166,25 +167,26 @@ def test_grammar_trees_are_all_valid(provider):
         check_tree(tokens)
 
 
+@pytest.mark.slow
 def test_same_seed_same_answers(provider):
     grammar = build_gbnf(ACTIONS, CONDITIONS, max_depth=3, max_children=5)
     kw = dict(n=2, temperature=1.0, top_p=0.95, grammar=grammar, max_tokens=256)
     a = provider.generate(MESSAGES, seed=3, **kw)
     b = provider.generate(MESSAGES, seed=3, **kw)
     assert a == b
-    c = provider.generate(MESSAGES, seed=4, **kw)
-    assert c != a  # different seed, (almost surely) different trees
+    # (different seeds are not compared: the tiny model often gives the same
+    # short tree for different seeds)
 
 
-def test_chat_style_and_free_text(provider):
-    chat = LocalProvider(prompt_style="chat", n_ctx=2048)
+def test_completion_style_and_free_text(provider):
+    other = LocalProvider(prompt_style="completion", n_ctx=2048)
     try:
-        (text,) = chat.generate(
+        (text,) = other.generate(
             MESSAGES, n=1, temperature=0.0, top_p=1.0, seed=0, grammar=None, max_tokens=16
         )
         assert isinstance(text, str)
     finally:
-        chat.close()
+        other.close()
     (free,) = provider.generate(
         MESSAGES, n=1, temperature=0.0, top_p=1.0, seed=0, grammar=None, max_tokens=16
     )

@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from typing import Any
 
 from .._errors import ConfigError, LlmgpbtError
 
-__all__ = ["add_world_options", "world_from_args", "print_json", "read_tree_lines"]
+__all__ = ["Progress", "add_world_options", "world_from_args", "print_json", "read_tree_lines"]
 
 
 def add_world_options(p: argparse.ArgumentParser, *, profile: bool = True) -> None:
@@ -71,3 +72,43 @@ def read_tree_lines(path: str) -> list[tuple[int, str]]:
 
 def fail(message: str) -> LlmgpbtError:
     return ConfigError(message)
+
+
+class Progress:
+    """A one-line bar on a terminal, plain lines otherwise."""
+
+    def __init__(self, generations: int, stream: Any, quiet: bool) -> None:
+        self.total = max(1, generations)
+        self.stream = stream
+        self.quiet = quiet
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.every = max(1, generations // 20)
+        self.last = 0.0
+        self.drawn = False
+
+    def __call__(self, rec: dict) -> None:
+        if self.quiet:
+            return
+        g = rec["generation"]
+        if self.tty:
+            now = time.monotonic()
+            if now - self.last < 0.1 and g < self.total:
+                return
+            self.last = now
+            width = 30
+            filled = int(width * min(g, self.total) / self.total)
+            bar = "#" * filled + "-" * (width - filled)
+            self.stream.write(f"\r[{bar}] gen {g}/{self.total}  episodes {rec['episodes']}  "
+                              f"best {rec['best_fitness']:.3f} ")
+            self.stream.flush()
+            self.drawn = True
+        elif g % self.every == 0 or g == self.total:
+            self.stream.write(f"generation {g}/{self.total} episodes {rec['episodes']} "
+                              f"best {rec['best_fitness']:.4f} mean {rec['mean_fitness']:.2f} "
+                              f"seconds {rec['seconds']:.1f}\n")
+            self.stream.flush()
+
+    def close(self) -> None:
+        if self.drawn:
+            self.stream.write("\n")
+            self.stream.flush()

@@ -29,8 +29,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     g.add_argument("--prompt", default="detailed", choices=("minimal", "detailed"))
     g.add_argument("--model", default=None)
     g.add_argument("--base-url", default=None)
-    g.add_argument("--threshold", default="-inf",
-                   help="fitness filter: an absolute fitness or qX (quantile of the batch), default -inf (valid trees)")
+    g.add_argument("--threshold", default="none",
+                   help="fitness filter: an absolute fitness (e.g. -30), a quantile of the batch (q0.5) or none (every valid tree; default)")
     g.add_argument("--fill", default="mutate", choices=("mutate", "random"),
                    help="how to fill the population when fewer trees pass the filter (default mutate)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (default: all cores)")

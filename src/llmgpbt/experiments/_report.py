@@ -6,6 +6,8 @@ import csv
 import math
 from pathlib import Path
 
+import numpy as np
+
 from ._stats import Curve, episodes_to_reach, mann_whitney, mean_curve, summarise_arm
 from ._suite import Experiment
 
@@ -37,13 +39,15 @@ def _plot(path: Path, title: str, arms: list[tuple[str, list[Curve]]], threshold
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    lows = []
     for label, curves in arms:
         grid, mean, low, high = mean_curve(curves)
         (line,) = ax.plot(grid, mean, label=f"{label} (n={len(curves)})")
         ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.2, linewidth=0)
+        lows.append(float(np.nanmin(mean)))
     ax.axhline(threshold, color="grey", linestyle=":", linewidth=1, label=f"threshold {threshold}")
-    lo = min(min(min(c.best) for c in cs) for _, cs in arms)
-    ax.set_ylim(max(lo, threshold - 120), threshold + 0.15 * (abs(threshold) + 10))
+    # show every mean curve from its start, but not the -1000s of the first random trees
+    ax.set_ylim(max(min(lows) - 10, -1000), threshold + 0.15 * (abs(threshold) + 10))
     ax.set_xlabel("episodes (simulations, filter included)")
     ax.set_ylabel("best fitness (mean over runs, band: IQR)")
     ax.set_title(title)

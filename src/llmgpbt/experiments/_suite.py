@@ -28,7 +28,7 @@ class RunSpec:
     responses: str | None = None
     model: str | None = None
     base_url: str | None = None
-    threshold: str = "-inf"
+    threshold: str = "none"
     fill: str = "mutate"
     world: str = "office"
 

@@ -12,7 +12,7 @@ import numpy as np
 from .._errors import ConfigError
 from ..world import EpisodeResult, World
 
-__all__ = ["Weights", "FitnessResult", "Evaluator", "cost_of_run"]
+__all__ = ["Weights", "FitnessResult", "Evaluator", "cost_of_run", "episode_fitness", "score_episode"]
 
 
 @dataclass(frozen=True)
@@ -88,18 +88,41 @@ class FitnessResult:
 
 
 def _mean_dicts(ds: Sequence[Mapping[str, float]]) -> dict[str, float]:
+    if len(ds) == 1:  # the common case (one run, one episode): no averaging to do
+        return dict(ds[0])
     keys: dict[str, None] = {}
     for d in ds:
         keys.update(dict.fromkeys(d))
     return {k: sum(d.get(k, 0.0) for d in ds) / len(ds) for k in keys}
 
 
+def _run_cost(terms: Mapping[str, float], completed: bool, n_nodes: int, w: Weights) -> float:
+    # the same sum as cost_of_run's contributions, added left to right
+    total = w.nodes * n_nodes
+    for name, (weight, power) in w.terms.items():
+        v = terms[name]
+        total += weight * (v * v if power == 2 else v ** power)
+    if not completed:
+        total += w.incomplete
+        for name, reward in w.incomplete_rewards.items():
+            total += reward * terms[name]
+    return total
+
+
+def episode_fitness(result: EpisodeResult, n_nodes: int, weights: Weights) -> float:
+    """Fitness of one episode: minus the mean cost over its runs (office scenario 2: three)."""
+    runs = result.runs
+    total = 0.0
+    for r in runs:
+        total += _run_cost(r.terms, r.completed, n_nodes, weights)
+    return -total / len(runs)
+
+
 def score_episode(result: EpisodeResult, n_nodes: int, weights: Weights) -> tuple[float, bool, dict, dict]:
-    """Fitness of one episode: the mean over its runs (office scenario 2: three)."""
-    costs = [cost_of_run(r.terms, r.completed, n_nodes, weights) for r in result.runs]
-    mean_costs = _mean_dicts(costs)
-    fitness = -sum(sum(c.values()) for c in costs) / len(costs)
-    return fitness, result.completed, mean_costs, _mean_dicts([r.terms for r in result.runs])
+    """(fitness, completed, mean cost contributions, mean terms) of one episode."""
+    costs = _mean_dicts([cost_of_run(r.terms, r.completed, n_nodes, weights) for r in result.runs])
+    return (episode_fitness(result, n_nodes, weights), result.completed, costs,
+            _mean_dicts([r.terms for r in result.runs]))
 
 
 class Evaluator:
@@ -117,8 +140,11 @@ class Evaluator:
         self.episodes = episodes
 
     def __call__(self, tokens: Sequence[str], rng: np.random.Generator) -> FitnessResult:
-        n_nodes = sum(1 for t in tokens if t != ")")
+        n_nodes = len(tokens) - tokens.count(")")
         scored = [score_episode(self.world.run_episode(tokens, rng), n_nodes, self.weights) for _ in range(self.episodes)]
+        if len(scored) == 1:
+            f, done, costs, terms = scored[0]
+            return FitnessResult(f, done, costs, terms, 1, 0.0, 1.0 if done else 0.0)
         fits = [s[0] for s in scored]
         mean = sum(fits) / len(fits)
         std = math.sqrt(sum((f - mean) ** 2 for f in fits) / len(fits))
@@ -126,5 +152,19 @@ class Evaluator:
         return FitnessResult(mean, rate == 1.0, _mean_dicts([s[2] for s in scored]),
                              _mean_dicts([s[3] for s in scored]), len(scored), std, rate)
 
-    def fitness(self, tokens: Sequence[str], rng: np.random.Generator) -> float:
-        return self(tokens, rng).fitness
+    def score(self, tokens: Sequence[str], seed: int) -> tuple[float, bool]:
+        """(fitness, completed) of the episodes seeded by ``seed``: the fast path of the GP and the filter.
+
+        Equal to ``self(tokens, np.random.default_rng(seed))`` for worlds without
+        ``run_seeded``; the office world's episode is seeded directly.
+        """
+        n_nodes = len(tokens) - tokens.count(")")
+        seeded = getattr(self.world, "run_seeded", None)
+        rng = None if (seeded is not None and self.episodes == 1) else np.random.default_rng(seed)
+        total = 0.0
+        completed = True
+        for _ in range(self.episodes):
+            result = seeded(tokens, seed) if rng is None else self.world.run_episode(tokens, rng)
+            total += episode_fitness(result, n_nodes, self.weights)
+            completed = completed and result.completed
+        return total / self.episodes, completed

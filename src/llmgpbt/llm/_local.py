@@ -121,9 +121,11 @@ def _sample_seed(seed: int, i: int, attempt: int = 0) -> int:
 class LocalProvider:
     """An in-process llama.cpp model (default: Gemma 3 270M from PyPI).
 
-    ``prompt_style="completion"`` (default, best for the base model) turns the
-    messages into one plain-text prompt ending in ``answer_cue``;
-    ``"chat"`` uses the model's own chat template instead.
+    ``prompt_style="chat"`` (default) uses the chat template stored in the
+    GGUF; ``"completion"`` turns the messages into one plain-text prompt
+    ending in ``answer_cue`` (see :func:`completion_prompt`).  Measured on
+    the office task under the grammar, chat style gave shorter trees, with
+    fewer runaway repetitions, 3-4x faster (docs/local-model.md).
     ``n_threads=None`` uses every core this process may run on.  With a
     grammar, a sample cut off by ``max_tokens`` is drawn again (with a seed
     derived from the same seed) up to ``truncation_retries`` times.
@@ -138,7 +140,7 @@ class LocalProvider:
         *,
         n_ctx: int = 4096,
         n_threads: int | None = None,
-        prompt_style: str = "completion",
+        prompt_style: str = "chat",
         answer_cue: str = "Behavior tree:",
         truncation_retries: int = 2,
         verbose: bool = False,
@@ -161,6 +163,13 @@ class LocalProvider:
     def _load(self) -> Any:
         if self._server is not None:
             return self._server
+        # llama.cpp's CPU backend is built with OpenMP, whose worker threads
+        # spin while waiting.  On a busy machine (another CPU-bound process on
+        # our 2 cores, e.g. a GP run) spinning threads starve each other and a
+        # single tree took minutes; with passive waiting it takes seconds,
+        # at ~8% cost on an idle machine.  libgomp reads this once, when it is
+        # loaded, i.e. at the first `import xllamacpp` of the process.
+        os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
         try:
             import xllamacpp
         except ImportError as exc:

@@ -107,11 +107,15 @@ class Prompt:
         return [{"role": "system", "content": self.system}, {"role": "user", "content": user}]
 
 
-def _example(catalogue: SkillCatalogue, form: str) -> str | None:
+def _example(catalogue: SkillCatalogue, form: str, example: tuple[str, str] | None) -> str | None:
     """A two-leaf fallback fragment (not a solution of any task)."""
-    if not catalogue.conditions or not catalogue.actions:
-        return None
-    cond, act = catalogue.conditions[0], catalogue.actions[0]
+    if example is None:
+        if not catalogue.conditions or not catalogue.actions:
+            return None
+        example = (catalogue.conditions[0], catalogue.actions[0])
+    cond, act = example
+    for name in example:
+        catalogue[name]  # unknown names raise, with a suggestion
     if form == "list":
         return f"['f(', '{cond}', '{act}', ')']"
     return f"f( {cond} {act} )"
@@ -128,11 +132,11 @@ def _facts(catalogue: SkillCatalogue) -> list[str]:
     return out
 
 
-def _format_paragraph(catalogue: SkillCatalogue, form: str, parallel: bool) -> str:
+def _format_paragraph(catalogue: SkillCatalogue, form: str, parallel: bool, example: tuple[str, str] | None) -> str:
     opens = "'s(' opens a sequence, 'f(' opens a fallback"
     if parallel:
         opens += ", 'p2(' opens a parallel that needs 2 successes"
-    example = _example(catalogue, form)
+    example = _example(catalogue, form, example)
     if form == "list":
         text = (
             "Output format: write the tree as a Python list of strings in prefix order, where "
@@ -162,12 +166,15 @@ def system_message(
     robot: str | None = None,
     form: str = "list",
     parallel: bool = False,
+    example: tuple[str, str] | None = None,
 ) -> str:
     """The planner's system message for ``catalogue``.
 
     ``robot`` completes "You are the task planner of ..." (e.g. "a mobile
     manipulator robot working in an office"); ``parallel`` documents the
-    Parallel node too (the benchmark's worlds do not use it).
+    Parallel node too (the benchmark's worlds do not use it); ``example``
+    is the (condition, action) pair of the format's two-leaf example
+    (default: the catalogue's first condition and first action).
     """
     if variant not in PROMPT_VARIANTS:
         raise UnknownNameError("prompt variant", variant, PROMPT_VARIANTS)
@@ -195,7 +202,7 @@ def system_message(
         facts = _facts(catalogue)
         if facts:
             parts.append("Robot facts: " + " ".join(facts))
-    parts.append(_format_paragraph(catalogue, form, parallel))
+    parts.append(_format_paragraph(catalogue, form, parallel, example))
     return "\n\n".join(parts) + "\n"
 
 
@@ -208,6 +215,7 @@ def build_prompt(
     robot: str | None = None,
     form: str = "list",
     parallel: bool = False,
+    example: tuple[str, str] | None = None,
 ) -> Prompt:
     """The full prompt: system message from ``catalogue``, ``task`` as the user message, ``image`` attached."""
     if not task or not task.strip():
@@ -215,7 +223,7 @@ def build_prompt(
     if isinstance(image, (bytes, bytearray)):
         image = Image.from_bytes(bytes(image))
     return Prompt(
-        system=system_message(catalogue, variant, robot=robot, form=form, parallel=parallel),
+        system=system_message(catalogue, variant, robot=robot, form=form, parallel=parallel, example=example),
         user=task.strip(),
         image=image,
         variant=variant,

@@ -25,8 +25,19 @@ CODES = {SEQUENCE: CODE_SEQ, FALLBACK: CODE_FB, CLOSE: CODE_CLOSE}
 CODES.update({name: LEAF_BASE + i for i, name in enumerate(LEAF_NAMES)})
 
 
+try:  # the compiled table lookup; it raises KeyError on a Parallel or an unknown token
+    from ._fast import encode as _fast_encode  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - only on a broken build
+    _fast_encode = None
+
+
 def encode(tokens) -> bytes:
     """Tokens -> int16 codes (a Parallel is its code followed by its threshold)."""
+    if _fast_encode is not None:
+        try:
+            return _fast_encode(tokens, CODES)
+        except KeyError:
+            pass  # a Parallel (or an unknown name): the general path below
     out = array("h")
     codes = CODES
     for t in tokens:

@@ -761,10 +761,29 @@ static PyObject *episode_tuple(const World *w, int ticks)
     int placed = 0;
     for (int i = 0; i < w->ncubes; i++)
         placed += w->cgd[i] == 0.0;
+    double v[7] = {gsum, w->loc_error, py_sum(w->rcd, w->ncubes), w->elapsed, w->failure_pb,
+                   (double)placed, (double)(w->holding >= 0)};
+    PyObject *tup = PyTuple_New(9);
+    if (tup == NULL)
+        return NULL;
+    for (int k = 0; k < 7; k++) {
+        PyObject *f = PyFloat_FromDouble(v[k]);
+        if (f == NULL) {
+            Py_DECREF(tup);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(tup, k, f);
+    }
     PyObject *completed = gsum == 0.0 ? Py_True : Py_False;
     Py_INCREF(completed);
-    return Py_BuildValue("(dddddddNi)", gsum, w->loc_error, py_sum(w->rcd, w->ncubes), w->elapsed, w->failure_pb,
-                         (double)placed, (double)(w->holding >= 0), completed, ticks);
+    PyTuple_SET_ITEM(tup, 7, completed);
+    PyObject *nt = PyLong_FromLong(ticks);
+    if (nt == NULL) {
+        Py_DECREF(tup);
+        return NULL;
+    }
+    PyTuple_SET_ITEM(tup, 8, nt);
+    return tup;
 }
 
 #define STACK_NODES 512
@@ -892,6 +911,57 @@ done:
     return out;
 }
 
+/* encode(tokens, table) -> bytes: the int16 codes of tokens, each looked up in
+ * table (_codes.CODES, the single source of the code numbers).  A token that
+ * is not in the table (a Parallel, or an unknown name) raises KeyError; the
+ * caller (_codes.encode) then takes its general path. */
+static PyObject *fast_encode(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 2) {
+        PyErr_Format(PyExc_TypeError, "encode(tokens, table) takes 2 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    if (!PyDict_Check(args[1])) {
+        PyErr_SetString(PyExc_TypeError, "encode: table must be a dict");
+        return NULL;
+    }
+    PyObject *seq = PySequence_Fast(args[0], "encode: tokens must be a sequence of strings");
+    if (seq == NULL)
+        return NULL;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+    PyObject **items = PySequence_Fast_ITEMS(seq);
+    PyObject *out = PyBytes_FromStringAndSize(NULL, n * 2);
+    if (out == NULL) {
+        Py_DECREF(seq);
+        return NULL;
+    }
+    char *dst = PyBytes_AS_STRING(out);
+    for (Py_ssize_t k = 0; k < n; k++) {
+        PyObject *v = PyDict_GetItemWithError(args[1], items[k]);
+        if (v == NULL) {
+            if (!PyErr_Occurred())
+                PyErr_SetObject(PyExc_KeyError, items[k]);
+            goto fail;
+        }
+        long c = PyLong_AsLong(v);
+        if (c == -1 && PyErr_Occurred())
+            goto fail;
+        if (c < INT16_MIN || c > INT16_MAX) {
+            PyErr_SetString(PyExc_OverflowError, "encode: code does not fit in int16");
+            goto fail;
+        }
+        int16_t c16 = (int16_t)c;
+        memcpy(dst + 2 * k, &c16, 2);
+    }
+    Py_DECREF(seq);
+    return out;
+fail:
+    Py_DECREF(seq);
+    Py_DECREF(out);
+    return NULL;
+}
+
 static PyMethodDef fast_methods[] = {
     {"run", (PyCFunction)(void (*)(void))fast_run, METH_FASTCALL,
      "run(codes, scenario, probs, seed) -> list of run tuples\n\n"
@@ -899,6 +969,8 @@ static PyMethodDef fast_methods[] = {
      "One tuple per run (scenario 2: three runs, cube at A, B, C, from one stream):\n"
      "(cube_goal_dist, loc_error, robot_cube_dist, elapsed, failure_pb, cubes_placed,\n"
      " holding, completed, ticks).  probs = (p_loc, p_pick, p_place, p_drop, p_lost)."},
+    {"encode", (PyCFunction)(void (*)(void))fast_encode, METH_FASTCALL,
+     "encode(tokens, table) -> bytes: int16 codes of tokens looked up in table (KeyError on a miss)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -29,5 +29,9 @@ class SplitMix64:
 
 
 def episode_seed(rng) -> int:
-    """Draw one episode seed from a ``numpy.random.Generator``."""
-    return int(rng.integers(0, 1 << 63))
+    """Draw one 63-bit episode seed from a ``numpy.random.Generator``.
+
+    Reads the bit generator directly (``random_raw``): a tenth of the cost of
+    ``rng.integers`` on this hot path, and as reproducible.
+    """
+    return int(rng.bit_generator.random_raw()) >> 1

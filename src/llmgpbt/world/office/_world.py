@@ -10,6 +10,7 @@ import numpy as np
 from ..._errors import ConfigError, UnknownNameError
 from .._protocol import EpisodeResult, Run
 from ._catalogue import SKILL_SETS, office_catalogue
+from ._codes import encode
 from ._geometry import CUBE_SPAWNS, PROFILES, FailureProfile
 from ._reference import run_reference
 from ._stream import episode_seed
@@ -38,6 +39,13 @@ TABLE2_WEIGHTS: Mapping[str, Any] = MappingProxyType(
         "incomplete_rewards": {"cubes_placed": -100.0, "holding": -50.0},
     }
 )
+
+
+_TASKS = {
+    1: "Take the cube to the place table and place it there.",
+    2: "The cube is on one of the pick tables, but I do not know which one. Bring it to the place table and place it there.",
+    3: "Take the three cubes to the place table and place them there.",
+}
 
 
 def parse_profile(profile: "str | FailureProfile | Mapping[str, float]") -> tuple[str, FailureProfile]:
@@ -81,6 +89,9 @@ class OfficeWorld:
     """
 
     name = "office"
+    #: completes the prompt's "You are the task planner of ..."
+    robot_description = ("a mobile manipulator robot (a TIAGo-like robot with a wheeled base, a head camera and "
+                         "one arm) working in an office")
 
     def __init__(self, scenario: int = 1, profile: "str | FailureProfile | Mapping[str, float]" = "deterministic",
                  skills: str = "minimal", engine: str = "auto") -> None:
@@ -110,6 +121,11 @@ class OfficeWorld:
                 ("p_loc", "p_pick", "p_place", "p_drop", "p_lost"), self._probs)), "skills": skills}
         )
 
+    @property
+    def default_task(self) -> str:
+        """The task of the scenario in plain language (the paper's prompts)."""
+        return _TASKS[self.scenario]
+
     def __repr__(self) -> str:
         return f"OfficeWorld(scenario={self.scenario}, profile={self.profile_name!r}, skills={self.options['skills']!r})"
 
@@ -123,8 +139,6 @@ class OfficeWorld:
     def run_seeded(self, tokens: Sequence[str], seed: int) -> EpisodeResult:
         """Like :meth:`run_episode`, from an episode seed (the C and Python engines agree draw for draw)."""
         if self.engine == "c":
-            from ._codes import encode
-
             raw = _fast.run(encode(tokens), self.scenario, self._probs, seed)
             runs = tuple(
                 Run(dict(zip(_TERMS, vals[:7])), bool(vals[7]), int(vals[8])) for vals in raw
