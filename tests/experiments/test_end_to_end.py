@@ -34,7 +34,10 @@ def test_small_experiment_and_resume(tmp_path, recording):
         assert (out / "exp1" / f"exp1-{i}.png").stat().st_size > 1000
     curves = list(csv.DictReader(open(out / "exp1" / "curves.csv")))
     summary = list(csv.DictReader(open(out / "exp1" / "summary.csv")))
-    assert len(summary) == 4 and len(curves) == 8 * 16  # 8 runs, generations 0..15
+    assert len(summary) == 4
+    # one row per step of each run's best-so-far curve, and its last generation
+    assert {(c["panel"], c["arm"], c["seed"]) for c in curves if c["generation"] == "15"} == \
+        {(f"Scenario {s}", a, str(seed)) for s in (1, 2) for a in ("GP-BT", "LLM-GP-BT") for seed in (0, 1)}
     # the table and the CSV agree with the runs' own results
     results = [json.loads(p.read_text()) for p in (out / "runs").glob("*/result.json")]
     assert len(results) == 8

@@ -87,3 +87,35 @@ def test_skill_sets():
     assert "move_pick_s" in OfficeWorld(skills="safe").catalogue
     with pytest.raises(UnknownNameError, match="did you mean `noise7`"):
         OfficeWorld(skills="noise8")
+
+
+def test_mid_execution_flags_block_head_resets():
+    """An arm skill / pick interrupted while RUNNING leaves *manipulating* up: `up` then keeps its old result."""
+    from llmgpbt.world.office._geometry import PROFILES
+    from llmgpbt.world.office._reference import OfficeState
+
+    s = OfficeState([(-1.13053, -6.65365, 0.8625)], PROFILES["deterministic"], lambda: 0.5)
+    up, pick, tuck, move = s.action("up"), s.action("pick"), s.action("tuck"), s.action("move_place")
+    assert up.reset()  # head Down, no flag: `up` would start again
+    pick.start()  # pick goes RUNNING ... and is interrupted: the flag stays up
+    assert s.manipulating and not up.reset()
+    tuck.execute()  # any skill of the group executing lowers it
+    assert not s.manipulating and up.reset()
+    s.head = "Up"
+    down = s.action("down")
+    move.start()
+    assert s.moving and not down.reset()
+    move.execute()
+    assert not s.moving and down.reset()
+
+
+def test_pick_marks_the_table_visited_even_when_it_fails():
+    from llmgpbt.bt import TickEngine, run_ticks
+    from llmgpbt.world.office._geometry import PROFILES
+    from llmgpbt.world.office._reference import OfficeState
+    from llmgpbt.world.office._stream import SplitMix64
+
+    s = OfficeState([(-1.13053, -6.65365, 0.8625)], PROFILES["deterministic"], SplitMix64(0).random)
+    run_ticks(TickEngine("s( localise up tuck move_pick1 down pick )".split(), s))
+    assert s.visited == [False, True, False]  # the cube is at table 0: the pick at table 1 failed
+    assert s.holding < 0

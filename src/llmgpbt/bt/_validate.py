@@ -121,46 +121,40 @@ def check_tokens(tokens: Seq[object], names: "SkillCatalogue | Collection[str] |
 
 
 def is_valid_tokens(tokens: Seq[str], known: Collection[str]) -> bool:
-    """Fast validity check of GP offspring (same rules as :func:`validate_tokens`).
+    """Fast validity check (same answers as :func:`validate_tokens`; the GP's hot loop).
 
     ``known`` holds the leaf names; only ``s(`` and ``f(`` control nodes are
     accepted here (the benchmark's GP has no Parallel).
     """
     n = len(tokens)
+    if n == 1:
+        return tokens[0] in known
     if n == 0:
         return False
     first = tokens[0]
-    if n == 1:
-        return first in known
     if first != SEQUENCE and first != FALLBACK:
         return False
-    stack: list[str] = []
-    counts: list[int] = []
-    prev = ""
-    for i in range(n):
+    kinds = [first]  # open control nodes
+    counts = [0]  # children seen so far of each
+    prev = first
+    last = n - 1
+    for i in range(1, n):
         t = tokens[i]
         if t == CLOSE:
-            if not stack or counts[-1] == 0:
+            if counts[-1] == 0 or prev[-1] == "?":  # empty, or a condition as last child
                 return False
-            if prev.endswith("?"):
-                return False  # last child is a condition
-            stack.pop()
+            kinds.pop()
             counts.pop()
-            if not stack and i != n - 1:
-                return False
+            if not kinds:
+                return i == last
         else:
-            if not stack and i > 0:
-                return False
-            if stack:
-                counts[-1] += 1
+            counts[-1] += 1
             if t == SEQUENCE or t == FALLBACK:
-                if stack and stack[-1] == t:
+                if kinds[-1] == t:
                     return False
-                stack.append(t)
+                kinds.append(t)
                 counts.append(0)
-            elif t not in known:
-                return False
-            elif t == prev and t.endswith("?"):
+            elif t not in known or (t == prev and t[-1] == "?"):
                 return False
         prev = t
-    return not stack
+    return False

@@ -36,6 +36,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (default: all cores)")
     p.add_argument("--ray", metavar="ADDRESS", default=None, help="run on a Ray cluster instead ('auto' or host:port)")
     p.add_argument("--out", default="experiments-out", help="output folder (default experiments-out)")
+    p.add_argument("--runs-dir", default=None,
+                   help="where the runs are kept (default OUT/runs); share one between reports to reuse runs")
     return p
 
 
@@ -55,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
                    prompt=args.prompt, provider=args.provider, responses=args.responses, model=args.model,
                    base_url=args.base_url, threshold=str(args.threshold), fill=args.fill)
     reports = run_experiments(args.name, base, runs=args.runs, out=Path(args.out), workers=args.workers,
-                              ray_address=args.ray)
+                              ray_address=args.ray, runs_dir=Path(args.runs_dir) if args.runs_dir else None)
     for r in reports:
         print(r)
     return 0

@@ -29,7 +29,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     g.add_argument("--population", type=int, default=30, help="population size = LLM trees asked for (default 30)")
     g.add_argument("--generations", type=int, default=8000, help="generations at most (default 8000)")
     g.add_argument("--patience", type=int, default=1000,
-                   help="early stop: generations without improvement (default 1000; 0 turns it off)")
+                   help="early stop: generations without improvement once the best tree completes the task "
+                        "(default 1000; 0 turns it off)")
     g.add_argument("--target", type=float, default=None, help="stop as soon as the best fitness reaches this")
     g.add_argument("--workers", type=int, default=1, help="processes evaluating trees (default 1)")
     p.add_argument("--out", default=None, help="run folder (default runs/plan-<date>-<time>)")
@@ -80,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         progress.close()
     if res.stopped == "patience":
-        log(f"stopped early: no improvement for {args.patience} generations (--patience 0 runs all {args.generations})")
+        log(f"stopped early: the best tree completes the task and has not improved for {args.patience} generations "
+            f"(--patience 0 runs all {args.generations})")
     summary = dict(res.summary(), out=str(out))
     if args.json:
         print_json(summary)

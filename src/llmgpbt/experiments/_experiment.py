@@ -13,18 +13,21 @@ __all__ = ["run_experiments"]
 
 
 def run_experiments(names: Sequence[str], base: RunSpec, *, runs: int = 10, out: Path, workers: int = 1,
-                    ray_address: str | None = None, log: Callable[[str], None] | None = None) -> list[Path]:
+                    ray_address: str | None = None, log: Callable[[str], None] | None = None,
+                    runs_dir: Path | None = None) -> list[Path]:
     """Run every arm of the named experiments (``all`` = exp1-3) ``runs`` times; write the reports.
 
-    Runs are stored under ``out/runs/<key>``; a run shared by two experiments
-    (e.g. GP-BT deterministic) is run once.  Returns the report paths.
+    Runs are stored under ``runs_dir/<key>`` (default ``out/runs``); a run
+    shared by two experiments or two reports (e.g. GP-BT deterministic, or
+    the GP-BT arms of both prompt variants with one ``runs_dir``) is run
+    once.  Returns the report paths.
     """
     if "all" in names:
         names = EXPERIMENTS
     exps = [build_experiment(n, base) for n in names]
     specs = [s for e in exps for _, arms in e.panels for arm in arms for s in arm.runs(runs, base.seed)]
     kwargs = {"log": log} if log else {}
-    results = run_all(specs, out / "runs", workers=workers, ray_address=ray_address, **kwargs)
+    results = run_all(specs, runs_dir or out / "runs", workers=workers, ray_address=ray_address, **kwargs)
     reports = []
     for e in exps:
         arm_results = {

@@ -98,8 +98,13 @@ def write_report(exp: Experiment, arm_results: dict[str, list[dict]], out: Path)
                 sw.writerow([panel, arm.label, s.runs, s.final_mean, s.final_sd, s.success_rate, threshold,
                              s.reach_median, s.reach_q1, s.reach_q3, s.never_reached, s.episodes_mean, u, pval])
                 for r, c in zip(results, curves):
+                    # the best-so-far curve is a step function: its steps and its end say all of it
+                    best = -math.inf
+                    last = len(c.best) - 1
                     for g, (e, b) in enumerate(zip(c.episodes, c.best)):
-                        cw.writerow([panel, arm.label, r["spec"]["seed"], g, e, b])
+                        if b > best or g == last:
+                            best = max(best, b)
+                            cw.writerow([panel, arm.label, r["spec"]["seed"], g, e, best])
                 plotted.append((arm.label, curves))
             _plot(d / f"{exp.name}-{p_index + 1}.png", f"{exp.name}: {panel}", plotted, threshold)
             lines.append("")

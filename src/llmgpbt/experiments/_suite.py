@@ -11,6 +11,7 @@ from .._errors import UnknownNameError
 __all__ = ["RunSpec", "Arm", "Experiment", "build_experiment", "EXPERIMENTS"]
 
 METHODS = ("gp-bt", "llm-gp-bt")
+_LLM_FIELDS = ("prompt", "provider", "responses", "model", "base_url", "threshold", "fill")
 
 
 @dataclass(frozen=True)
@@ -33,8 +34,16 @@ class RunSpec:
     world: str = "office"
 
     def key(self) -> str:
-        """A stable name for the run's folder: readable prefix + hash of every field."""
-        blob = json.dumps(asdict(self), sort_keys=True).encode()
+        """A stable name for the run's folder: readable prefix + hash of every field that matters.
+
+        A GP-BT run does not depend on the LLM settings: they are left out, so
+        the GP-BT arms of the prompt variants share their runs.
+        """
+        fields = asdict(self)
+        if self.method == "gp-bt":
+            for name in _LLM_FIELDS:
+                fields.pop(name)
+        blob = json.dumps(fields, sort_keys=True).encode()
         digest = hashlib.sha256(blob).hexdigest()[:10]
         llm = f"-{self.prompt}" if self.method == "llm-gp-bt" else ""
         return f"{self.method}{llm}-s{self.scenario}-{self.profile}-p{self.population}-g{self.generations}-seed{self.seed}-{digest}"

@@ -102,6 +102,8 @@ class _Run:
         self.rng = random.Random()
         self.eval_base = 0
         self.probabilities = (params.p_change, params.p_add, params.p_delete)
+        self.patience_if: Callable[[Tree], bool] | None = None
+        self._patience_memo: dict[Tree, bool] = {}
 
     # ---------------------------------------------------------- evaluation
     def evaluate(self, trees: Iterable[Tree]) -> None:
@@ -205,11 +207,20 @@ class _Run:
             self.progress(rec)
         return rec
 
+    def _patience_ok(self) -> bool:
+        if self.patience_if is None:
+            return True
+        fit = self.fitness
+        best = self.population[max(range(len(fit)), key=fit.__getitem__)]
+        if best not in self._patience_memo:
+            self._patience_memo[best] = bool(self.patience_if(best))
+        return self._patience_memo[best]
+
     def should_stop(self) -> str:
         p = self.p
         if p.target is not None and self.best >= p.target:
             return "target"
-        if p.patience is not None and self.stale >= p.patience:
+        if p.patience is not None and self.stale >= p.patience and self._patience_ok():
             return "patience"
         if self.generation >= p.generations:
             return "generations"
@@ -266,7 +277,8 @@ def evolve(initial: Sequence[Sequence[str]] | None, evaluate: Callable[..., floa
            map: MapFn | None = None, out: "str | None" = None, checkpoint_every: int = 0, resume: bool = False,
            seeded: bool = True, progress: Callable[[dict], None] | None = None,
            settings: Mapping[str, Any] | None = None, title: str = "",
-           evaluated: Mapping[Sequence[str], float] | None = None) -> GPResult:
+           evaluated: Mapping[Sequence[str], float] | None = None,
+           patience_if: Callable[[Tree], bool] | None = None) -> GPResult:
     """Run the GP of gp.md.
 
     ``initial``: the initial trees (token tuples); ``None`` or fewer than the
@@ -284,7 +296,9 @@ def evolve(initial: Sequence[Sequence[str]] | None, evaluate: Callable[..., floa
     uninterrupted run.  ``settings`` (JSON-able) are stored with the run and
     must match on resume.  ``evaluated`` holds fitness values the caller
     already simulated (e.g. the LLM filter's): they fill the cache and are
-    not simulated, nor counted as episodes, again.
+    not simulated, nor counted as episodes, again.  ``patience_if(best_tree)``
+    (deterministic) must also hold for the patience stop, e.g. "the best
+    tree completes the task", so a run is not cut short while still stuck.
     """
     params = params if params is not None else GPParams()
     if not isinstance(params, GPParams):
@@ -318,6 +332,7 @@ def evolve(initial: Sequence[Sequence[str]] | None, evaluate: Callable[..., floa
     run = _Run(params, nodes, EvaluationCall(evaluate, seeded), map if map is not None else _builtin_map,
                files, checkpoint_every, progress)
     run.rng = rng_obj
+    run.patience_if = patience_if
     try:
         resumed = False
         if resume and files.has_checkpoint():

@@ -16,6 +16,9 @@ from typing import Collection, Iterable, Sequence
 
 from ..bt import is_valid_tokens
 
+#: the GP's validity check of offspring is the core's fast check
+is_valid = is_valid_tokens
+
 __all__ = [
     "NodeSet",
     "Tree",
@@ -78,46 +81,6 @@ class NodeSet:
 
     def is_valid(self, tree: Sequence[str]) -> bool:
         return is_valid_tokens(tree, self.known)
-
-
-def is_valid(tree: Sequence[str], known: Collection[str]) -> bool:
-    """Validity of a GP tree (office-world.md section 8; only ``s(`` and ``f(``).
-
-    Same answers as :func:`llmgpbt.bt.is_valid_tokens`, tuned for the GP's
-    hot loop.
-    """
-    n = len(tree)
-    if n == 1:
-        return tree[0] in known
-    if n == 0:
-        return False
-    first = tree[0]
-    if first != SEQ and first != FAL:
-        return False
-    kinds = [first]   # open control nodes
-    counts = [0]      # children seen so far of each
-    prev = first
-    last = n - 1
-    for i in range(1, n):
-        t = tree[i]
-        if t == CLOSE:
-            if counts[-1] == 0 or prev[-1] == "?":
-                return False
-            kinds.pop()
-            counts.pop()
-            if not kinds:
-                return i == last
-        else:
-            counts[-1] += 1
-            if t == SEQ or t == FAL:
-                if kinds[-1] == t:
-                    return False
-                kinds.append(t)
-                counts.append(0)
-            elif t not in known or (t == prev and t[-1] == "?"):
-                return False
-        prev = t
-    return False
 
 
 def _is_control(token: str) -> bool:

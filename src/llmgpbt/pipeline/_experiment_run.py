@@ -8,7 +8,7 @@ from typing import Any
 
 from .._errors import ConfigError
 from ..gp import GPParams, evolve
-from ..llm import load_recording, make_provider
+from ..llm import Sampling, build_gbnf, load_recording, make_provider
 from ._evolve_world import WorldFitness
 from ._plan import PlanConfig, plan
 
@@ -50,9 +50,12 @@ def execute_run(spec: Any, run_dir: Path) -> dict:
             provider = make_provider(spec.provider, model=spec.model,
                                      **({"base_url": spec.base_url} if spec.base_url else {}))
         world = WorldFitness(spec.world, options).world
+        sampling = Sampling()
+        if spec.provider == "local":  # the small embedded model needs its grammar (docs/local-model.md)
+            sampling = Sampling(grammar=build_gbnf(list(world.catalogue.actions), list(world.catalogue.conditions)))
         config = PlanConfig(population=spec.population, generations=spec.generations, patience=None,
                             threshold=spec.threshold, fill=spec.fill, prompt=spec.prompt, seed=spec.seed,
-                            checkpoint_every=500)
+                            checkpoint_every=500, sampling=sampling)
         res = plan(spec.world, options, task_for(world, responses), provider, config, out=run_dir,
                    resume=(run_dir / "gp" / "settings.json").exists(),
                    provider_info={"provider": spec.provider, "model": spec.model, "responses": responses})

@@ -175,7 +175,9 @@ def plan(world_name: str, world_options: Mapping[str, Any], task: str, provider:
                     map=make_map(config.workers), out=gp_dir, checkpoint_every=config.checkpoint_every if gp_dir else 0,
                     resume=resume, progress=progress, settings={"world": world_name, "world_options": dict(world_options)},
                     title=f"LLM-GP-BT {world_name} seed {config.seed}",
-                    evaluated={t: f for t, f in known.items() if t in set(initial)})
+                    evaluated={t: f for t, f in known.items() if t in set(initial)},
+                    # an interactive run stops early only once its best tree does the task
+                    patience_if=lambda tree: fitness.score(tree, 0)[1])
     best = tuple(result.best_tree)
     done = fitness.score(best, 0)[1]
     curve = [(filter_episodes + r["episodes"], r["best_fitness"]) for r in result.records]

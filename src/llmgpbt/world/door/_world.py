@@ -65,6 +65,7 @@ class DoorWorld(SkillWorld):
     """
 
     name = "door"
+    robot_description = "a mobile robot with one gripper in a corridor outside a room"
 
     def __init__(self, scenario: int = 1, profile: str = "deterministic", skills: str = "minimal") -> None:
         try:
@@ -85,6 +86,12 @@ class DoorWorld(SkillWorld):
 
     def default_weights(self) -> Mapping[str, Any]:
         return DOOR_WEIGHTS
+
+    @property
+    def default_task(self) -> str:
+        if self.scenario == 2:
+            return "The door of the room is locked. Get into the room and close the door behind you."
+        return "Get into the room and close the door behind you."
 
     # -- episode -------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
