@@ -73,7 +73,7 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
     proc = cli(*args, "--out", str(killed_dir))
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
-        ckpt = killed_dir / "checkpoint.pkl"
+        ckpt = killed_dir / "checkpoint.json"
         rec = killed_dir / "records.jsonl"
         if ckpt.exists() and rec.exists() and rec.read_text().count("\n") > int(gens) // 4:
             break

@@ -6,7 +6,6 @@ import csv
 import io
 import json
 import os
-import pickle
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -37,14 +36,14 @@ class RunFiles:
 
     ``records.csv`` / ``records.jsonl``: one row per generation, flushed as
     written; ``cache.tsv``: the fitness journal (``fitness<TAB>tree``, only
-    when checkpointing); ``checkpoint.pkl``: everything to resume;
+    when checkpointing); ``checkpoint.json``: everything to resume;
     ``settings.json``, ``population.json``, ``summary.json``, ``curve.png``.
     """
 
     RECORDS_CSV = "records.csv"
     RECORDS_JSONL = "records.jsonl"
     CACHE = "cache.tsv"
-    CHECKPOINT = "checkpoint.pkl"
+    CHECKPOINT = "checkpoint.json"
     SETTINGS = "settings.json"
     POPULATION = "population.json"
     SUMMARY = "summary.json"
@@ -97,12 +96,15 @@ class RunFiles:
     def load_checkpoint(self) -> dict:
         path = self.dir / self.CHECKPOINT
         try:
-            with open(path, "rb") as fh:
-                state = pickle.load(fh)
-        except (OSError, pickle.UnpicklingError, EOFError) as exc:
+            state = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
             raise ConfigError(f"cannot read checkpoint {path}: {exc}") from None
         if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
             raise ConfigError(f"{path} is not a checkpoint of this llmgpbt version")
+        # JSON has no tuples: trees and the random generator's state come back as lists
+        state["population"] = [tuple(t) for t in state["population"]]
+        version, internal, gauss = state["rng"]
+        state["rng"] = (version, tuple(internal), gauss)
         return state
 
     def reopen(self, offsets: Mapping[str, int]) -> tuple[list[dict], dict[tuple, float]]:
@@ -152,7 +154,8 @@ class RunFiles:
                 os.fsync(fh.fileno())
                 offsets[name] = fh.tell()
         state = dict(state, version=CHECKPOINT_VERSION, offsets=offsets)
-        atomic_write(self.dir / self.CHECKPOINT, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+        # plain JSON, not pickle: a run folder can be shared and resumed without trusting code in it
+        atomic_write(self.dir / self.CHECKPOINT, json.dumps(state).encode())
 
     def finish(self, population: Sequence[tuple], fitness: Sequence[float], summary: Mapping[str, Any],
                records: Sequence[Mapping[str, Any]], title: str = "") -> None:
