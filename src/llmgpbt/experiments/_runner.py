@@ -49,6 +49,9 @@ def _execute(spec_dict: dict, run_dir: str) -> dict:
     result["finished"] = True
     result["spec"] = spec.to_dict()
     _write_atomic(path / RESULT_FILE, result)
+    # a finished run is never resumed: drop its resume state (the fitness journal is ~60 MB per 8000 generations)
+    for leftover in ("cache.tsv", "checkpoint.json"):
+        (path / "gp" / leftover).unlink(missing_ok=True)
     return result
 
 

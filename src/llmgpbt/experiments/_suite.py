@@ -83,10 +83,16 @@ def build_experiment(name: str, base: RunSpec) -> Experiment:
         return Experiment("exp1", "LLM-GP-BT against GP-BT (the paper's Fig. 4)", panels)
     if name == "exp2":
         profiles = ("deterministic", "stochastic-1", "stochastic-2", "stochastic-3")
-        panels = tuple(
+        by_method = tuple(
             (label, tuple(Arm(p, replace(spec, profile=p)) for p in profiles))
             for label, spec in (("GP-BT", gp), ("LLM-GP-BT", llm))
         )
+        # the same runs again, the two methods side by side in each profile
+        by_profile = tuple(
+            (f"Profile {p}", (Arm("GP-BT", replace(gp, profile=p)), Arm("LLM-GP-BT", replace(llm, profile=p))))
+            for p in profiles
+        )
+        panels = by_method + by_profile
         return Experiment("exp2", f"Deterministic and stochastic failure profiles, scenario {base.scenario} (Figs. 7, 8)", panels)
     if name == "exp3":
         arms = (Arm("GP-BT, population 30", replace(gp, population=30)),) + tuple(
