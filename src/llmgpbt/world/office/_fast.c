@@ -303,6 +303,17 @@ static inline void lose_cube(World *w)
     }
 }
 
+/* the robot stops at (x, y) and re-estimates its pose there: two draws, x first */
+static inline void arrive(World *w, double x, double y)
+{
+    w->px = x;
+    w->py = y;
+    double r1 = rnd(w->state);
+    double r2 = rnd(w->state);
+    w->ex = x + 0.1 * r1;
+    w->ey = y + 0.1 * r2;
+}
+
 static int sk_move(World *w, double tx, double ty, int safe)
 {
     double pastx = w->ex, pasty = w->ey;
@@ -316,14 +327,7 @@ static int sk_move(World *w, double tx, double ty, int safe)
         double hx = (tx + pastx) / 2.0;
         double hy = (ty + pasty) / 2.0;
         if (r < d * l) {
-            w->px = hx;
-            w->py = hy;
-            double r1 = rnd(w->state);
-            double ex = hx + 0.1 * r1;
-            double r2 = rnd(w->state);
-            double ey = hy + 0.1 * r2;
-            w->ex = ex;
-            w->ey = ey;
+            arrive(w, hx, hy);
             w->localised = 0;
             lose_cube(w);
             w->failure_pb += d * l;
@@ -333,25 +337,11 @@ static int sk_move(World *w, double tx, double ty, int safe)
             lose_cube(w);
             w->failure_pb += (1.0 - l) * d;
         } else if (r - d < l * (1.0 - d)) {
-            w->px = hx;
-            w->py = hy;
-            double r1 = rnd(w->state);
-            double ex = hx + 0.1 * r1;
-            double r2 = rnd(w->state);
-            double ey = hy + 0.1 * r2;
-            w->ex = ex;
-            w->ey = ey;
+            arrive(w, hx, hy);
             w->localised = 0;
             w->failure_pb += l * (1.0 - d);
         } else {
-            w->px = tx;
-            w->py = ty;
-            double r1 = rnd(w->state);
-            double ex = tx + 0.1 * r1;
-            double r2 = rnd(w->state);
-            double ey = ty + 0.1 * r2;
-            w->ex = ex;
-            w->ey = ey;
+            arrive(w, tx, ty);
             ok = 1;
         }
     }

@@ -148,8 +148,7 @@ class OfficeState:
             l = 0.0 if safe else self.p.p_lost
             half = ((target[0] + past[0]) / 2, (target[1] + past[1]) / 2)
             if r < d * l:
-                self.pose = half
-                self.estimate = (half[0] + 0.1 * self.rand(), half[1] + 0.1 * self.rand())
+                self._arrive(half)
                 self.localised = False
                 self._lose_cube()
                 self.failure_pb += d * l
@@ -158,17 +157,20 @@ class OfficeState:
                 self._lose_cube()
                 self.failure_pb += (1 - l) * d
             elif r - d < l * (1 - d):
-                self.pose = half
-                self.estimate = (half[0] + 0.1 * self.rand(), half[1] + 0.1 * self.rand())
+                self._arrive(half)
                 self.localised = False
                 self.failure_pb += l * (1 - d)
             else:
-                self.pose = target
-                self.estimate = (target[0] + 0.1 * self.rand(), target[1] + 0.1 * self.rand())
+                self._arrive(target)
                 ok = True
         self.elapsed += (_d2(self.pose, past) + SAFE_EXTRA_PATH * safe) / SPEED
         self.feedback()
         return ok
+
+    def _arrive(self, where) -> None:
+        """Stop at ``where`` and re-estimate the pose there (two draws, x first)."""
+        self.pose = where
+        self.estimate = (where[0] + 0.1 * self.rand(), where[1] + 0.1 * self.rand())
 
     def _lose_cube(self) -> None:
         if self.holding >= 0:
