@@ -3,7 +3,7 @@ from hypothesis import given, settings, strategies as st
 
 from llmgpbt import ParseError
 from llmgpbt.bt import (
-    Action, Condition, Fallback, Parallel, Sequence, depth, parse, parse_tokens, size, to_compact,
+    Action, Condition, Fallback, Parallel, Sequence, depth, parse, size, to_compact,
     to_functional, to_tokens, tokenize,
 )
 

@@ -1,7 +1,6 @@
 """Pictures, JSON and DOT."""
 
 import pytest
-from hypothesis import given, settings
 
 from llmgpbt.bt import parse
 from llmgpbt.export import from_json, render_tree_png, render_tree_svg, render_world_png, to_dot, to_json

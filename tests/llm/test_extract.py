@@ -11,7 +11,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from llmgpbt import LlmgpbtError, ParseError
-from llmgpbt.bt import validate_tokens
 from llmgpbt.llm import ExtractionError, check_answer, extract_tree
 from llmgpbt.world import make_world
 

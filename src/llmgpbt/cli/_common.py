@@ -8,7 +8,7 @@ import sys
 import time
 from typing import Any
 
-from .._errors import ConfigError, LlmgpbtError
+from .._errors import ConfigError
 
 __all__ = ["Progress", "add_world_options", "world_from_args", "print_json", "read_tree_lines"]
 
@@ -68,10 +68,6 @@ def read_tree_lines(path: str) -> list[tuple[int, str]]:
         raise ConfigError(f"trees file {path!r} is not UTF-8 text") from None
     out = [(i + 1, line.strip()) for i, line in enumerate(lines)]
     return [(n, t) for n, t in out if t and not t.startswith("#")]
-
-
-def fail(message: str) -> LlmgpbtError:
-    return ConfigError(message)
 
 
 class Progress:

@@ -6,11 +6,10 @@ import argparse
 import json
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Any, Sequence
 
-from .._errors import ConfigError, LlmgpbtError, ParseError
+from .._errors import ConfigError, ParseError
 from ._common import Progress
 
 __all__ = ["add_parser", "run", "read_trees"]

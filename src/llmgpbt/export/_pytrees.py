@@ -17,7 +17,7 @@ from __future__ import annotations
 from typing import Sequence as Seq
 
 from .._errors import ConfigError
-from ..bt import Action, ActionHooks, Condition, Fallback, Leaves, Node, Parallel, Sequence, Status
+from ..bt import Action, ActionHooks, Condition, Fallback, Leaves, Node, Sequence, Status
 
 __all__ = ["LeafAction", "LeafCondition", "ThresholdParallel", "to_pytrees", "to_pytrees_source", "PyTreesRunner"]
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence as Seq
 from xml.sax.saxutils import escape
 
-from ..bt import Action, Condition, Fallback, Node, Parallel, Sequence
+from ..bt import Action, Condition, Fallback, Node, Sequence
 
 __all__ = ["render_tree_svg", "render_tree_png", "render_world_png", "tree_layout"]
 

@@ -58,4 +58,5 @@ __all__ = [
     "select_tournament",
     "serial_map",
     "subtree_end",
+    "tree_seed",
 ]

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..._errors import ConfigError, UnknownNameError
 from .._protocol import EpisodeResult, Run
-from ._catalogue import SKILL_SETS, office_catalogue
+from ._catalogue import office_catalogue
 from ._codes import encode
 from ._geometry import CUBE_SPAWNS, PROFILES, FailureProfile
 from ._reference import run_reference
