@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -40,15 +41,18 @@ def check_best(result: dict, episodes: int = CHECK_EPISODES) -> tuple[float, flo
     stochastic profile it is the luckiest of many, so the report also
     re-evaluates the best tree on ``episodes`` new episodes.
     """
-    import numpy as np
+    spec = result["spec"]
+    return _check(spec.get("world", "office"), spec["scenario"], spec["profile"], spec["seed"],
+                  result["best_tree"], episodes)
 
+
+@lru_cache(maxsize=None)  # a run appears in several panels and experiments: check it once
+def _check(world_name: str, scenario: int, profile: str, seed: int, tree: str, episodes: int) -> tuple[float, float]:
     from ..fitness import Evaluator
     from ..world import make_world
 
-    spec = result["spec"]
-    world = make_world(spec.get("world", "office"), scenario=spec["scenario"], profile=spec["profile"])
-    res = Evaluator(world, episodes=episodes)(tuple(result["best_tree"].split()),
-                                              np.random.default_rng([spec["seed"], 2024]))
+    world = make_world(world_name, scenario=scenario, profile=profile)
+    res = Evaluator(world, episodes=episodes)(tuple(tree.split()), np.random.default_rng([seed, 2024]))
     return res.fitness, res.completed_rate
 
 

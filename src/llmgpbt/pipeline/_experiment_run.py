@@ -9,6 +9,7 @@ from typing import Any
 from .._errors import ConfigError
 from ..gp import GPParams, evolve
 from ..llm import Sampling, build_gbnf, load_recording, make_provider
+from ..world import make_world
 from ._evolve_world import WorldFitness
 from ._plan import PlanConfig, plan
 
@@ -49,7 +50,7 @@ def execute_run(spec: Any, run_dir: Path) -> dict:
         else:
             provider = make_provider(spec.provider, model=spec.model,
                                      **({"base_url": spec.base_url} if spec.base_url else {}))
-        world = WorldFitness(spec.world, options).world
+        world = make_world(spec.world, **options)
         sampling = Sampling()
         if spec.provider == "local":  # the small embedded model needs its grammar (docs/local-model.md)
             sampling = Sampling(grammar=build_gbnf(list(world.catalogue.actions), list(world.catalogue.conditions)))

@@ -163,8 +163,9 @@ def plan(world_name: str, world_options: Mapping[str, Any], task: str, provider:
     if filled:
         log(f"filled the population with {filled} tree(s) ({config.fill} policy"
             + (", random: no tree was accepted" if config.fill == "mutate" and not accepted else "") + ")")
-    known = {t.tokens: t.fitness for t in cands.accepted}
-    known.update({t.tokens: t.fitness for t in cands.rejected})
+    # the filter already simulated these trees: the GP must not simulate (nor count) them again
+    in_population = set(initial)
+    known = {t.tokens: t.fitness for t in (*cands.accepted, *cands.rejected) if t.tokens in in_population}
     if folder is not None:
         _write_json(folder / "candidates.json", {"stats": stats, "accepted": [t.to_dict() for t in cands.accepted],
                                                  "rejected": [t.to_dict() for t in cands.rejected]})
@@ -175,7 +176,7 @@ def plan(world_name: str, world_options: Mapping[str, Any], task: str, provider:
                     map=make_map(config.workers), out=gp_dir, checkpoint_every=config.checkpoint_every if gp_dir else 0,
                     resume=resume, progress=progress, settings={"world": world_name, "world_options": dict(world_options)},
                     title=f"LLM-GP-BT {world_name} seed {config.seed}",
-                    evaluated={t: f for t, f in known.items() if t in set(initial)},
+                    evaluated=known,
                     # an interactive run stops early only once its best tree does the task
                     patience_if=lambda tree: fitness.score(tree, 0)[1])
     best = tuple(result.best_tree)

@@ -25,6 +25,7 @@ def register_world(name: str, factory: Callable[..., World]) -> None:
 
 
 def _office(**options: Any) -> World:
+    """The benchmark's office pick-and-place world (office-world.md)."""
     from .office import OfficeWorld
 
     return OfficeWorld(**options)
@@ -34,6 +35,7 @@ register_world("office", _office)
 
 
 def _door(**options: Any) -> World:
+    """Get into a room through a closed (1) or locked (2) door and close it behind you."""
     from .door import DoorWorld
 
     return DoorWorld(**options)
@@ -83,14 +85,9 @@ def make_world(name: str, **options: Any) -> World:
 
 
 def world_summary(name: str) -> str:
-    """One line about a world: the first docstring line of its factory or class."""
+    """One line about a world: the first docstring line of its factory (class or function)."""
     if name in _FACTORIES:
-        obj: Any = _FACTORIES[name]
-        if name == "office":
-            from .office import OfficeWorld as obj  # type: ignore[no-redef]
-        elif name == "door":
-            from .door import DoorWorld as obj  # type: ignore[no-redef]
-        doc = (obj.__doc__ or "").strip()
+        doc = (_FACTORIES[name].__doc__ or "").strip()
         return doc.splitlines()[0] if doc else ""
     ep = _plugins().get(name)
     return f"plugin ({ep.value})" if ep is not None else ""
