@@ -38,8 +38,8 @@ def atomic_write(path: "str | os.PathLike[str]", data: "bytes | str") -> None:
 
 
 def json_bytes(obj: Any) -> bytes:
-    """``obj`` as indented JSON text (a trailing newline); NaN and infinities are refused."""
-    return (json.dumps(obj, indent=2, allow_nan=False, default=str) + "\n").encode()
+    """``obj`` as indented JSON text with a trailing newline."""
+    return (json.dumps(obj, indent=2, default=str) + "\n").encode()
 
 
 def write_json(path: "str | os.PathLike[str]", obj: Any) -> None:

@@ -24,6 +24,7 @@ from ._operators import (
     select_tournament,
     subtree_end,
 )
+from ._options import RunOptions
 from ._parallel import ProcessPoolMap, RayMap, make_map, serial_map
 from ._params import GPParams, fraction_count
 from ._records import RECORD_FIELDS, RunFiles, plot_curve
@@ -36,6 +37,7 @@ __all__ = [
     "ProcessPoolMap",
     "RECORD_FIELDS",
     "RayMap",
+    "RunOptions",
     "RunFiles",
     "cross_subtree",
     "crossover",

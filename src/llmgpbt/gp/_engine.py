@@ -68,11 +68,20 @@ class GPResult:
     stopped: str = "generations"
     distinct_trees: int = 0
     initial_fitness: list[float] = field(default_factory=list, repr=False)
+    #: the search method ("paper": the published GP)
+    method: str = "paper"
+    #: episodes spent when the returned tree was first evaluated
+    episodes_to_best: int = 0
+    #: episodes behind ``best_fitness`` (a mean over them) and their standard deviation
+    best_episodes: int = 1
+    best_std: float = 0.0
 
     def summary(self) -> dict[str, Any]:
         return {"best_tree": " ".join(self.best_tree), "best_fitness": self.best_fitness,
                 "episodes": self.episodes, "generations": self.generations, "seconds": self.seconds,
-                "stopped": self.stopped, "distinct_trees": self.distinct_trees}
+                "stopped": self.stopped, "distinct_trees": self.distinct_trees, "method": self.method,
+                "episodes_to_best": self.episodes_to_best, "best_episodes": self.best_episodes,
+                "best_std": self.best_std}
 
 
 class _Run:
