@@ -19,6 +19,7 @@ __all__ = [
     "UnknownNameError",
     "ConfigError",
     "ProviderError",
+    "DeadlineExceeded",
     "did_you_mean",
 ]
 
@@ -101,3 +102,7 @@ class ConfigError(LlmgpbtError, ValueError):
 
 class ProviderError(LlmgpbtError):
     """An LLM provider could not produce answers (network, key, model file...)."""
+
+
+class DeadlineExceeded(ProviderError):
+    """A request's deadline (the LLM phase's time limit) passed before its answers were complete."""

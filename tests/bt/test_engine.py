@@ -1,4 +1,4 @@
-"""Unit tests of the tick rules (office-world.md section 5) with scripted leaves."""
+"""Unit tests of the tick rules (docs/specs.md, "Control nodes" and the action protocol) with scripted leaves."""
 
 from llmgpbt.bt import ActionHooks, Status, TickEngine, run_ticks, tokenize
 

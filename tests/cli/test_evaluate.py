@@ -42,3 +42,59 @@ def test_same_seed_same_numbers_and_clear_errors(capsys):
     assert "did you mean `stochastic-3`" in capsys.readouterr().err
     assert main(["evaluate", "--trees", "/nonexistent/file"]) == 2
     assert "cannot read trees file" in capsys.readouterr().err
+
+
+# -- tree inputs and seeding (issue 12: BOM, empty file, huge input; one seeding rule) -------------------------
+
+
+def test_trees_file_with_a_utf8_bom(tmp_path, capsys):
+    f = tmp_path / "bom.txt"
+    f.write_bytes(b"\xef\xbb\xbf" + S1.encode() + b"\n")
+    assert main(["evaluate", "--json", "--trees", str(f)]) == 0
+    assert json.loads(capsys.readouterr().out)["tree"] == S1
+
+
+def test_empty_trees_file_is_an_error(tmp_path, capsys):
+    for text in ("", "\n\n", "# only a comment\n"):
+        f = tmp_path / "empty.txt"
+        f.write_text(text)
+        assert main(["evaluate", "--trees", str(f)]) == 2
+        captured = capsys.readouterr()
+        assert "holds no tree" in captured.err and captured.out == ""
+
+
+def test_same_tree_same_figure_wherever_it_is(tmp_path, capsys):
+    """The figure is a pure function of (tree, seed, episodes): not of the tree's line in the file."""
+    from llmgpbt.bt import tokenize
+    from llmgpbt.pipeline import evaluate_seeded
+    from llmgpbt.world import make_world
+
+    f = tmp_path / "trees.txt"
+    f.write_text("s( localise up )\n" + S1 + "\n" + S1 + "\n")
+    argv = ["--json", "--profile", "stochastic-2", "--episodes", "4", "--seed", "9"]
+    assert main(["evaluate", *argv, "--trees", str(f)]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert main(["evaluate", *argv, S1]) == 0
+    single = json.loads(capsys.readouterr().out)
+    assert rows[1] == rows[2] == single
+    world = make_world("office", profile="stochastic-2")
+    assert evaluate_seeded(world, tokenize(S1), seed=9, episodes=4).fitness == single["fitness_mean"]
+
+
+def test_hostile_trees_files_fail_fast(tmp_path, capsys):
+    import time
+
+    big = tmp_path / "big.txt"
+    big.write_text(S1 + "\n" + "s( " + "localise " * 120_000 + ")\n")  # a line of about 1 MB
+    deep = tmp_path / "deep.txt"
+    deep.write_text(S1 + "\n" + "s( f( " * 600 + "localise" + " )" * 1200 + "\n" + S1 + "\n")
+    for path, code, message in (("/dev/zero", 2, "limit"), (str(big), 2, "limit"), (str(deep), 2, "line 2")):
+        start = time.monotonic()
+        assert main(["evaluate", "--json", "--trees", path]) == code
+        assert time.monotonic() - start < 20
+        captured = capsys.readouterr()
+        assert message in captured.err and "Traceback" not in captured.err
+        assert len(captured.err) < 20_000, "a hostile line must not print a wall of problems"
+    # the deep line is reported, and the lines around it are still evaluated
+    rows = [json.loads(line) for line in captured.out.splitlines()]
+    assert [r.get("line") for r in rows] == [None, 2, None] and rows[0]["tree"] == S1

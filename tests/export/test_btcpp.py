@@ -3,6 +3,7 @@
 import pytest
 from hypothesis import given, settings, strategies as st
 
+from llmgpbt import ConfigError
 from llmgpbt.bt import Action, Condition, Fallback, Parallel, Sequence, parse
 from llmgpbt.export import BtcppXmlError, btcpp_id, from_btcpp_xml, read_btcpp_xml, skill_name_of, to_btcpp_xml
 from llmgpbt.world import make_world
@@ -63,7 +64,7 @@ def test_layout_and_nodes_model():
 
 
 def test_collision_is_refused():
-    with pytest.raises(Exception, match="same BehaviorTree.CPP ID"):
+    with pytest.raises(ConfigError, match="same BehaviorTree.CPP ID"):
         to_btcpp_xml(Sequence((Condition("x?"), Action("x"))))
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from llmgpbt.fitness import score_episode
 from llmgpbt.gp import random_population
-from llmgpbt.pipeline._evolve_world import WorldFitness
+from llmgpbt.pipeline import WorldFitness
 
 
 @pytest.mark.parametrize("scenario", [1, 2])

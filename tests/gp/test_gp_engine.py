@@ -7,7 +7,7 @@ import pytest
 
 from _toy import NODES, Counting, Dies, toy_fitness
 from llmgpbt import ConfigError
-from llmgpbt.gp import GPParams, NodeSet, ProcessPoolMap, evolve, tree_seed
+from llmgpbt.gp import GPParams, NodeSet, ProcessPoolMap, RunOptions, evolve, tree_seed
 
 nodes = NodeSet(*NODES)
 SMALL = GPParams(population=12, generations=15)
@@ -17,8 +17,8 @@ def strip(records):
     return [{k: v for k, v in r.items() if k != "seconds"} for r in records]
 
 
-def run(seed=3, params=SMALL, **kw):
-    return evolve(None, toy_fitness, params=params, rng=seed, nodes=nodes, **kw)
+def run(seed=3, params=SMALL, map=None, **kw):
+    return evolve(None, toy_fitness, params=params, rng=seed, nodes=nodes, map=map, run=RunOptions(**kw))
 
 
 def test_seeded_runs_reproducible_and_seed_matters():
@@ -73,7 +73,7 @@ def test_episodes_per_tree():
 
 def test_unseeded_evaluate():
     res = evolve(None, lambda t: -len(t), params=GPParams(population=6, generations=3), rng=1, nodes=nodes,
-                 seeded=False)
+                 run=RunOptions(seeded=False))
     assert res.best_fitness == max(res.fitness)
 
 
@@ -113,7 +113,7 @@ def test_bad_calls_fail_before_work():
     with pytest.raises(ConfigError):
         evolve(None, ev, params=SMALL, rng=None, nodes=nodes)
     with pytest.raises(ConfigError):
-        evolve(None, ev, params=SMALL, rng=1, nodes=nodes, checkpoint_every=5)  # no out
+        evolve(None, ev, params=SMALL, rng=1, nodes=nodes, run=RunOptions(checkpoint_every=5))  # no out
     with pytest.raises(ConfigError):
         evolve(None, ev, params=SMALL, rng=1)  # no node set for random trees
     assert ev.calls == []
@@ -136,15 +136,70 @@ def test_resume_after_crash_gives_uninterrupted_result(tmp_path):
     params = GPParams(population=12, generations=30)
     whole = run(9, params)
     with pytest.raises(KeyboardInterrupt):
-        evolve(None, Dies(250), params=params, rng=9, nodes=nodes, out=str(tmp_path), checkpoint_every=4)
+        evolve(None, Dies(250), params=params, rng=9, nodes=nodes, run=RunOptions(out=str(tmp_path), checkpoint_every=4))
     state_gen = json.loads((tmp_path / "records.jsonl").read_text().splitlines()[-1])["generation"]
     assert 0 < state_gen < 30
-    again = evolve(None, toy_fitness, params=params, rng=9, nodes=nodes, out=str(tmp_path), checkpoint_every=4,
-                   resume=True)
+    again = evolve(None, toy_fitness, params=params, rng=9, nodes=nodes,
+                   run=RunOptions(out=str(tmp_path), checkpoint_every=4, resume=True))
     assert strip(again.records) == strip(whole.records)
     assert again.population == whole.population and again.episodes == whole.episodes
     lines = [json.loads(x) for x in (tmp_path / "records.jsonl").read_text().splitlines()]
     assert strip(lines) == strip(whole.records)  # the file was cut back to the checkpoint, no duplicates
     with pytest.raises(ConfigError, match="other settings"):
         evolve(None, toy_fitness, params=GPParams(population=12, generations=31), rng=9, nodes=nodes,
-               out=str(tmp_path), checkpoint_every=4, resume=True)
+               run=RunOptions(out=str(tmp_path), checkpoint_every=4, resume=True))
+
+
+def test_budget_is_never_exceeded_and_the_run_says_why_it_stopped():
+    whole = run(3, GPParams(population=12, generations=40))
+    budget = whole.records[10]["episodes"] + 5
+    res = run(3, GPParams(population=12, generations=40), budget=budget)
+    assert res.stopped == "budget" and res.episodes <= budget
+    assert strip(res.records) == strip(whole.records[:len(res.records)])  # the same run, cut short
+    assert res.generations == len(res.records) - 1 < 40
+    with pytest.raises(ConfigError, match="budget 5 episodes is less than the 12"):
+        run(3, GPParams(population=12, generations=40), budget=5)
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ConfigError, match="budget"):
+            run(3, budget=bad)
+
+
+def test_result_fields_of_the_paper_method():
+    res = run(3)
+    assert res.method == "paper" and res.best_episodes == 1 and res.best_std == 0.0
+    first = next(r for r in res.records if r["best_fitness"] == res.best_fitness)
+    assert res.episodes_to_best == first["episodes"]
+    res = run(3, GPParams(population=8, generations=5, episodes_per_tree=3))
+    assert res.best_episodes == 3 and res.best_std > 0.0
+
+
+def test_run_options_are_checked():
+    with pytest.raises(ConfigError, match="choose one"):
+        run(3, out="x", resume=True, force=True)
+    with pytest.raises(ConfigError, match="RunOptions"):
+        evolve(None, toy_fitness, params=SMALL, rng=1, nodes=nodes, run={"out": "x"})
+
+
+def test_resume_with_several_episodes_per_tree(tmp_path):
+    params = GPParams(population=8, generations=12, episodes_per_tree=2)
+    whole = run(4, params)
+    with pytest.raises(KeyboardInterrupt):
+        evolve(None, Dies(200), params=params, rng=4, nodes=nodes, run=RunOptions(out=str(tmp_path), checkpoint_every=3))
+    again = run(4, params, out=str(tmp_path), checkpoint_every=3, resume=True)
+    assert strip(again.records) == strip(whole.records) and again.episodes == whole.episodes
+    assert again.best_std == whole.best_std > 0.0
+
+
+def test_resume_keeps_the_values_given_by_the_caller(tmp_path):
+    # values the engine cannot recompute (e.g. the LLM filter's, from other episodes) survive a resume
+    init = [tuple("s( a b )".split()), tuple("f( x? c )".split())]
+    known = {init[0]: 5.0, init[1]: -2.0}
+    params = GPParams(population=8, generations=20)
+    whole = evolve(init, toy_fitness, params=params, rng=6, nodes=nodes, run=RunOptions(evaluated=known))
+    with pytest.raises(KeyboardInterrupt):
+        evolve(init, Dies(150), params=params, rng=6, nodes=nodes,
+               run=RunOptions(out=str(tmp_path), checkpoint_every=3, evaluated=known))
+    again = evolve(init, toy_fitness, params=params, rng=6, nodes=nodes,
+                   run=RunOptions(out=str(tmp_path), checkpoint_every=3, evaluated=known, resume=True))
+    assert strip(again.records) == strip(whole.records) and again.episodes == whole.episodes
+    assert whole.initial_fitness[:2] == [5.0, -2.0] and again.best_fitness == whole.best_fitness

@@ -1,4 +1,4 @@
-"""Property tests of the GP operators (gp.md)."""
+"""Property tests of the GP operators (docs/specs.md, "Genetic programming")."""
 
 import random
 

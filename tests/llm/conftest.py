@@ -22,14 +22,24 @@ class FakeOpenAI:
     * ``("status", code)`` - an OpenAI-style error body with that status;
     * ``("slow", seconds, [answers...])`` - wait, then answer like ``ok``;
     * ``("raw", status, body_bytes)`` - exactly that body (malformed answers);
-    * ``("drop",)`` - close the connection without an answer.
+    * ``("drop",)`` - close the connection without an answer;
+    * ``("echo", status)`` - that status with the request's headers in the
+      body (a server echoing ``Authorization``);
+    * ``("headers", status, {name: value})`` - an error with extra headers
+      (e.g. ``Retry-After``);
+    * ``("trickle", where, interval)`` - one byte every ``interval`` seconds,
+      in the ``"headers"`` or the ``"body"``, until the client hangs up;
+    * ``("big", nbytes)`` - a 200 answer whose one choice has ``nbytes``
+      characters, written in chunks.
 
-    ``requests`` holds (path, headers, parsed JSON body) of every request.
+    ``GET /v1/models`` lists ``models`` (``None``: 404).  ``requests``
+    holds (path, headers, parsed JSON body) of every request.
     """
 
     def __init__(self) -> None:
         self.script: list[tuple] = [("ok", ["['s(', 'localise', ')']"])]
         self.requests: list[tuple[str, dict, object]] = []
+        self.models: list[str] | None = ["fake-model", "other-model"]
         self._lock = threading.Lock()
         fake = self
 
@@ -38,6 +48,13 @@ class FakeOpenAI:
 
             def log_message(self, *args) -> None:  # keep test output clean
                 pass
+
+            def do_GET(self) -> None:  # noqa: N802 - http.server API
+                if self.path.rstrip("/") != "/v1/models" or fake.models is None:
+                    self._send(404, b'{"error": {"message": "not found"}}')
+                    return
+                data = {"object": "list", "data": [{"id": m, "object": "model"} for m in fake.models]}
+                self._send(200, json.dumps(data).encode())
 
             def do_POST(self) -> None:  # noqa: N802 - http.server API
                 length = int(self.headers.get("content-length") or 0)
@@ -87,8 +104,54 @@ class FakeOpenAI:
                 elif kind == "drop":
                     self.close_connection = True
                     self.connection.close()
+                elif kind == "echo":
+                    echoed = "\n".join(f"{k}: {v}" for k, v in self.headers.items())
+                    err = {"error": {"message": f"bad request; you sent:\n{echoed}", "type": "echo"}}
+                    self._send(step[1], json.dumps(err).encode())
+                elif kind == "headers":
+                    payload = json.dumps({"error": {"message": "slow down", "type": "scripted"}}).encode()
+                    self.send_response(step[1])
+                    for k, v in {"content-type": "application/json", "content-length": str(len(payload)),
+                                 **step[2]}.items():
+                        self.send_header(k, v)
+                    self.end_headers()
+                    self.wfile.write(payload)
+                elif kind == "trickle":
+                    self._trickle(step[1], step[2])
+                elif kind == "big":
+                    self._big(step[1])
                 else:  # pragma: no cover
                     raise AssertionError(kind)
+
+            def _trickle(self, where: str, interval: float) -> None:
+                self.close_connection = True
+                if where == "body":
+                    self.send_response(200)
+                    self.send_header("content-type", "application/json")
+                    self.send_header("content-length", "100000")
+                    self.end_headers()
+                    self.wfile.flush()
+                data = b"HTTP/1.1 200 OK\r\nx-slow: " if where == "headers" else b'{"choices": [' + b" " * 99000
+                for i in range(len(data)):
+                    self.wfile.write(data[i:i + 1])
+                    self.wfile.flush()
+                    time.sleep(interval)
+
+            def _big(self, nbytes: int) -> None:
+                head = b'{"id": "x", "object": "chat.completion", "created": 0, "model": "m", "choices": [' \
+                       b'{"index": 0, "finish_reason": "stop", "message": {"role": "assistant", "content": "'
+                tail = b'"}}]}'
+                self.send_response(200)
+                self.send_header("content-type", "application/json")
+                self.send_header("content-length", str(len(head) + nbytes + len(tail)))
+                self.end_headers()
+                self.wfile.write(head)
+                chunk = b"x" * 65536
+                left = nbytes
+                while left > 0:
+                    self.wfile.write(chunk[:left])
+                    left -= len(chunk)
+                self.wfile.write(tail)
 
         self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
         self.server.daemon_threads = True

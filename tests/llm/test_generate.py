@@ -201,3 +201,95 @@ def test_quantile_is_over_every_valid_tree_so_far():
     # a lone later tree is not accepted just because it is the best of its own one-tree batch
     assert len(res.accepted) == 1 and res.accepted[0].fitness == -20.0
     assert res.to_stats()["answers"] == 5
+
+
+# ---------------------------------------------------------------- time limit, progress, copies
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_sequential_provider_is_asked_one_answer_at_a_time():
+    prov = ScriptedProvider([GOOD, GOOD2, GOOD], sequential=True)
+    res = generate_trees(prov, PROMPT, CAT, 3, seed=1)
+    assert [r.n for r in prov.requests] == [1, 1, 1] and len(res.candidates) == 3
+    assert len({r.seed for r in prov.requests}) == 3  # each answer its own sample
+    again = ScriptedProvider([GOOD, GOOD2, GOOD], sequential=True)
+    generate_trees(again, PROMPT, CAT, 3, seed=1)
+    assert [r.seed for r in again.requests] == [r.seed for r in prov.requests]
+
+
+def test_time_limit_stops_asking_and_keeps_the_trees_so_far():
+    clock = FakeClock()
+
+    def answer(request):
+        clock.now += 4.0  # every answer takes 4 s
+        return [GOOD2 if len(prov.requests) % 2 else GOOD]
+
+    prov = ScriptedProvider(answer, sequential=True)
+    events = []
+    res = collect_trees(prov, PROMPT, CAT, lambda t: (-float(len(t)), False), 30, seed=0, seconds=10,
+                        on_answer=events.append, clock=clock)
+    assert len(prov.requests) == 3 and len(res.accepted) == 3  # at 0, 4 and 8 s; not at 12 s
+    assert res.timed_out and res.to_stats()["timed_out"] is True
+    assert [e.answers for e in events] == [1, 2, 3] and events[-1].valid == 3
+    assert [e.fitness for e in events] == [-6.0, -11.0, -6.0] and {e.best_fitness for e in events} == {-6.0}
+    assert events[-1].wanted == 30 and events[-1].elapsed == 12.0 and events[-1].seconds == 10
+    assert events[1].describe() == "answer 2/30: valid (-11.00); 2 valid, best -6.00; 8.0 s of 10 s"
+
+
+def test_a_request_cut_by_the_provider_ends_the_phase():
+    from llmgpbt.llm import DeadlineExceeded
+
+    prov = ScriptedProvider([GOOD, DeadlineExceeded("time is up"), GOOD2], sequential=True)
+    res = collect_trees(prov, PROMPT, CAT, lambda t: (-1.0, False), 3, seed=0, seconds=60)
+    assert len(res.accepted) == 1 and res.timed_out and res.rounds == 1
+    # the request carries the deadline (monotonic time) for providers that can stop mid-answer
+    assert prov.requests[0].deadline is not None
+
+
+def test_without_time_limit_nothing_times_out():
+    res = collect_trees(ScriptedProvider([GOOD]), PROMPT, CAT, lambda t: (-1.0, False), 1, seed=0)
+    assert not res.timed_out and res.generation.requests == 1
+
+
+def test_rejected_answers_are_reported_with_their_problem_kinds():
+    events = []
+    collect_trees(ScriptedProvider([TYPO, GOOD]), PROMPT, CAT, lambda t: (-3.0, True), 1, seed=0,
+                  on_answer=events.append)
+    assert [(e.fitness, e.problems) for e in events] == [(None, ("unknown_node",)), (-3.0, ())]
+    assert events[0].describe().startswith("answer 1/1: rejected (unknown_node); 0 valid, no valid tree yet")
+
+
+@pytest.mark.parametrize("bad", [0, -3, 1.5])
+def test_batch_size_is_checked(bad):
+    with pytest.raises(ConfigError, match="batch size"):
+        collect_trees(ScriptedProvider([GOOD]), PROMPT, CAT, lambda t: (0.0, False), 1, batch_size=bad)
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, math.inf, math.nan])
+def test_time_limit_is_checked(bad):
+    with pytest.raises(ConfigError, match="time limit"):
+        collect_trees(ScriptedProvider([GOOD]), PROMPT, CAT, lambda t: (0.0, False), 1, seconds=bad)
+
+
+def test_a_copy_of_the_format_example_is_rejected():
+    from llmgpbt.llm import COPIED_EXAMPLE, check_answer
+
+    # the recorded prompt style: an example made of the catalogue's own skills
+    old_style = build_prompt(CAT, "Take the cube to the place table.", example=("have_block?", "pick"))
+    assert old_style.examples == (("f(", "have_block?", "pick", ")"),)
+    copy = "['f(', 'have_block?', 'pick', ')']"
+    tokens, problems = check_answer(copy, CAT, copies=old_style.examples)
+    assert [p.kind for p in problems] == [COPIED_EXAMPLE]
+    res = generate_trees(ScriptedProvider([copy, GOOD]), old_style, CAT, 1)
+    assert len(res.candidates) == 1 and res.candidates[0].attempts == 2
+    assert res.stats.problems == {COPIED_EXAMPLE: 1}
+    # the illustration example (the embedded model's) names no skill: it cannot even be a valid answer
+    (example,) = build_prompt(CAT, "Take the cube to the place table.", example="illustration").examples
+    assert not set(example) & set(CAT.names)

@@ -14,6 +14,7 @@ from functools import lru_cache
 
 import pytest
 
+from llmgpbt import ConfigError
 from llmgpbt.llm._grammar import build_gbnf
 
 ACTIONS = "localise up down tuck move_pick0 move_place pick place".split()
@@ -321,16 +322,16 @@ def test_every_sampled_sentence_is_a_valid_tree(form, opts):
     ],
 )
 def test_bad_names_raise(actions, conditions):
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError):
         build_gbnf(actions, conditions)
 
 
 def test_bad_options_raise():
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError):
         build_gbnf(ACTIONS, CONDITIONS, form="xml")
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError):
         build_gbnf(ACTIONS, CONDITIONS, max_depth=0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError):
         build_gbnf(ACTIONS, CONDITIONS, min_children=3, max_children=2)
 
 
@@ -339,3 +340,22 @@ def test_grammar_is_deterministic_and_compact():
     assert a == build_gbnf(ACTIONS, CONDITIONS)
     assert a.splitlines()[2].startswith("root ::= ")
     assert len(a) < 60_000
+
+
+@pytest.mark.parametrize("form", ["list", "compact"])
+def test_distinct_neighbours_forbids_a_leaf_repeated_at_once(form):
+    rules = read_gbnf(build_gbnf(ACTIONS, CONDITIONS, form=form, max_depth=4, max_children=7,
+                                 distinct_neighbours=True))
+    assert accepts(rules, as_text(GOOD, form))
+    for bad in (["s(", "place", "place", ")"], ["f(", "have_block?", "s(", "up", "up", "pick", ")", ")"],
+                ["s(", "up", "have_block?", "pick", "pick", ")"]):
+        assert not accepts(rules, as_text(bad, form)), bad
+    assert accepts(rules, as_text(["s(", "up", "f(", "have_block?", "up", ")", "up", ")"], form))
+    rng = random.Random(7)
+    seen = set()
+    for _ in range(200):
+        tokens = to_tokens(sample(rules, rng), form)
+        check_tree(tokens, ACTIONS, CONDITIONS, max_depth=4, min_children=2, max_children=7)
+        assert all(a != b or a in ("s(", "f(", ")") for a, b in zip(tokens, tokens[1:])), tokens
+        seen.add(tuple(tokens))
+    assert len(seen) > 150

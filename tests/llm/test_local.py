@@ -121,7 +121,7 @@ def test_missing_model_file_is_a_clear_error(tmp_path):
         pytest.skip("xllamacpp not installed")
     p = LocalProvider(str(tmp_path / "nope.gguf"))
     with pytest.raises(ProviderError, match="not found"):
-        p.generate(MESSAGES, n=1, temperature=1.0, top_p=1.0, seed=0, grammar=None, max_tokens=4)
+        p.complete(MESSAGES, n=1, temperature=1.0, top_p=1.0, seed=0, grammar=None, max_tokens=4)
 
 
 def test_corrupt_model_file_is_a_clear_error(tmp_path):
@@ -131,14 +131,14 @@ def test_corrupt_model_file_is_a_clear_error(tmp_path):
     bad.write_bytes(b"not a gguf file" * 10)
     p = LocalProvider(str(bad))
     with pytest.raises(ProviderError, match="could not load"):
-        p.generate(MESSAGES, n=1, temperature=1.0, top_p=1.0, seed=0, grammar=None, max_tokens=4)
+        p.complete(MESSAGES, n=1, temperature=1.0, top_p=1.0, seed=0, grammar=None, max_tokens=4)
 
 
 def test_missing_xllamacpp_is_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "xllamacpp", None)  # makes `import xllamacpp` fail
     p = LocalProvider("/does/not/matter.gguf")
     with pytest.raises(ProviderError, match="pip install") as info:
-        p.generate(MESSAGES, n=1, temperature=1.0, top_p=1.0, seed=0, grammar=None, max_tokens=4)
+        p.complete(MESSAGES, n=1, temperature=1.0, top_p=1.0, seed=0, grammar=None, max_tokens=4)
     assert isinstance(info.value, LlmgpbtError)
 
 
@@ -157,7 +157,7 @@ def test_missing_model_package_is_a_clear_error(monkeypatch):
 @pytest.mark.slow
 def test_grammar_trees_are_all_valid(provider):
     grammar = build_gbnf(ACTIONS, CONDITIONS, max_depth=4, max_children=6)
-    answers = provider.generate(
+    answers = provider.complete(
         MESSAGES, n=3, temperature=1.0, top_p=0.95, seed=11, grammar=grammar, max_tokens=512
     )
     assert len(answers) == 3
@@ -171,8 +171,8 @@ def test_grammar_trees_are_all_valid(provider):
 def test_same_seed_same_answers(provider):
     grammar = build_gbnf(ACTIONS, CONDITIONS, max_depth=3, max_children=5)
     kw = dict(n=2, temperature=1.0, top_p=0.95, grammar=grammar, max_tokens=256)
-    a = provider.generate(MESSAGES, seed=3, **kw)
-    b = provider.generate(MESSAGES, seed=3, **kw)
+    a = provider.complete(MESSAGES, seed=3, **kw)
+    b = provider.complete(MESSAGES, seed=3, **kw)
     assert a == b
     # (different seeds are not compared: the tiny model often gives the same
     # short tree for different seeds)
@@ -181,13 +181,70 @@ def test_same_seed_same_answers(provider):
 def test_completion_style_and_free_text(provider):
     other = LocalProvider(prompt_style="completion", n_ctx=2048)
     try:
-        (text,) = other.generate(
+        (text,) = other.complete(
             MESSAGES, n=1, temperature=0.0, top_p=1.0, seed=0, grammar=None, max_tokens=16
         )
         assert isinstance(text, str)
     finally:
         other.close()
-    (free,) = provider.generate(
+    (free,) = provider.complete(
         MESSAGES, n=1, temperature=0.0, top_p=1.0, seed=0, grammar=None, max_tokens=16
     )
     assert isinstance(free, str)
+
+
+@pytest.mark.slow
+def test_deadline_stops_an_answer_midway(provider):
+    import time
+
+    from llmgpbt.llm import DeadlineExceeded
+
+    grammar = build_gbnf(ACTIONS, CONDITIONS)
+    kw = dict(n=1, temperature=1.0, top_p=0.95, seed=5, grammar=grammar, max_tokens=128)
+    provider.complete(MESSAGES, **kw)  # the prompt is now in the KV cache: what follows is generation only
+    t0 = time.monotonic()
+    with pytest.raises(DeadlineExceeded):
+        provider.complete(MESSAGES, deadline=time.monotonic() + 0.2, **{**kw, "n": 3})
+    assert time.monotonic() - t0 < 5.0
+    # a generous deadline changes nothing: the same answer as without one (streamed or not)
+    (a,) = provider.complete(MESSAGES, **kw)
+    (b,) = provider.complete(MESSAGES, deadline=time.monotonic() + 600, **kw)
+    assert a == b
+
+
+def _chunks(text, finish="stop"):
+    yield {"choices": [{"index": 0, "delta": {"role": "assistant"}, "finish_reason": None}]}
+    for ch in text:
+        yield {"choices": [{"index": 0, "delta": {"content": ch}, "finish_reason": None}]}
+    yield {"choices": [{"index": 0, "delta": {}, "finish_reason": finish}]}
+
+
+def test_streamed_answer_is_assembled_and_stopped_at_the_deadline(monkeypatch):
+    import time
+
+    from llmgpbt.llm import DeadlineExceeded
+    from llmgpbt.llm._local import _answer_text, _streaming
+
+    seen = []
+
+    def handler(request, callback):  # the shape of xllamacpp's streaming handlers
+        seen.append(request)
+        for chunk in _chunks("['s(', 'up', 'pick', ')']", request.get("finish", "stop")):
+            if callback(chunk):
+                return
+
+    result = _streaming(handler, time.monotonic() + 60)({"x": 1})
+    assert seen[-1]["stream"] is True and "stream" not in {"x": 1}
+    assert _answer_text(result) == ("['s(', 'up', 'pick', ')']", "stop")
+    assert _answer_text(_streaming(handler, time.monotonic() + 60)({"finish": "length"}))[1] == "length"
+    import types
+
+    import llmgpbt.llm._local as local
+
+    clock = iter([0.0, 0.0, 0.0, 100.0] + [100.0] * 100)  # the deadline passes at the fourth chunk
+    monkeypatch.setattr(local, "time", types.SimpleNamespace(monotonic=lambda: next(clock)))
+    with pytest.raises(DeadlineExceeded):
+        _streaming(handler, 50.0)({})
+    error = lambda request, callback: callback({"error": {"message": "bad grammar"}})  # noqa: E731
+    with pytest.raises(ProviderError, match="bad grammar"):
+        _answer_text(_streaming(error, 1e18)({}))

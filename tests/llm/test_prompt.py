@@ -55,6 +55,9 @@ def test_facts_come_from_the_catalogue_only():
     for word in ("cube", "office", "table", "TIAGo", "localise"):
         assert word not in text
     assert "['f(', 'door_open?', 'open_door', ')']" in text
+    # the illustration example (for models that copy it) names no skill of the catalogue
+    text = system_message(cat, "detailed", example="illustration")
+    assert "['f(', 'light_on?', 'switch_on', ')']" in text and "not skills of this robot" in text
 
 
 def test_no_solution_tree_in_the_prompt():
@@ -98,6 +101,8 @@ def test_bad_options():
 def test_compact_form_prompt():
     text = system_message(make_world("office").catalogue, form="compact")
     assert "f( have_block? localise )" in text and "Answer with the tree only." in text
+    text = system_message(make_world("office").catalogue, form="compact", example="illustration")
+    assert "f( door_open? open_door )" in text
 
 
 def test_feedback_lists_every_problem():
@@ -109,3 +114,46 @@ def test_feedback_lists_every_problem():
     assert "never closed" in text and "Python list of strings" in text
     many = feedback_message([probs[0]] * 30, limit=5)
     assert "and 25 more" in many
+
+
+def test_prompt_signature_reads_variant_and_skills(responses_dir):
+    from llmgpbt.llm import prompt_signature
+
+    cat = make_world("office", scenario=1).catalogue
+    for variant in ("minimal", "detailed"):
+        assert prompt_signature(system_message(cat, variant)) == (variant, tuple(s.name for s in cat))
+        recorded = json.loads((responses_dir / f"office-s1-{variant}.json").read_text())["system"]
+        assert prompt_signature(recorded) == (variant, tuple(s.name for s in cat))
+
+
+def test_examples_of_the_prompt_are_its_token_lists():
+    cat = make_world("office").catalogue
+    assert build_prompt(cat, "x").examples == (("f(", "have_block?", "localise", ")"),)
+    assert build_prompt(cat, "x", example="illustration").examples == (("f(", "door_open?", "open_door", ")"),)
+    assert build_prompt(cat, "x", form="compact", example="illustration").examples == (
+        ("f(", "door_open?", "open_door", ")"),)
+
+
+def test_providers_choose_the_example():
+    from llmgpbt.llm import LocalProvider, prompt_example
+    from llmgpbt.llm.testing import ScriptedProvider
+
+    assert prompt_example(LocalProvider) == "illustration"
+    assert prompt_example(ScriptedProvider([])) == "skills"
+    with pytest.raises(UnknownNameError):
+        build_prompt(make_world("office").catalogue, "x", example="verbatim")
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@given(st.text(alphabet=st.sampled_from(list("[]()', sf?ab-\n")), max_size=300))
+@settings(max_examples=300, deadline=None)
+def test_example_tokens_and_signature_never_fail_on_any_text(text):
+    from llmgpbt.llm import example_tokens, prompt_signature
+
+    for tokens in example_tokens(text):
+        assert tokens and all(isinstance(t, str) for t in tokens)
+    variant, skills = prompt_signature(text)
+    assert variant in ("minimal", "detailed") and isinstance(skills, tuple)

@@ -11,7 +11,7 @@ from llmgpbt.llm import (
     DEFAULT_PROVIDER,
     CachedProvider,
     GenerationRequest,
-    LocalLLMProvider,
+    LocalProvider,
     RecordingProvider,
     ReplayProvider,
     build_prompt,
@@ -28,7 +28,7 @@ MSGS = build_prompt(make_world("office").catalogue, "Take the cube to the place 
 
 def test_registry_and_did_you_mean():
     assert {"openai", "local", "replay"} <= set(provider_names())
-    assert DEFAULT_PROVIDER == "local"
+    assert DEFAULT_PROVIDER == "auto"
     with pytest.raises(UnknownNameError, match="did you mean `openai`"):
         make_provider("opnai")
     with pytest.raises(ConfigError, match="does not take base_url"):
@@ -55,7 +55,7 @@ def test_replay_recorded_file(responses_dir):
 
 def test_replay_strict_prompt_check(responses_dir):
     p = ReplayProvider(responses_dir / "office-s1-minimal.json", strict=True)
-    with pytest.raises(ProviderError, match="from the recorded one"):
+    with pytest.raises(ProviderError, match="differs from the recording in the task"):
         p.generate(GenerationRequest(MSGS))
     rec = p.recording
     ok = [{"role": "system", "content": rec.system}, {"role": "user", "content": rec.user}]
@@ -127,39 +127,54 @@ def test_request_validation():
         GenerationRequest([{"text": "x"}])
 
 
-def test_local_adapter_wraps_local_provider(monkeypatch):
-    import llmgpbt.llm._local as local
-
+def test_local_provider_answers_requests(monkeypatch):
     calls = []
 
-    class FakeLocal:
-        def __init__(self, model_path=None, **kw):
-            calls.append(("init", model_path, kw))
+    def complete(self, messages, *, n, temperature, top_p, seed, grammar, max_tokens, deadline):
+        calls.append(("gen", messages, n, temperature, top_p, seed, grammar, max_tokens, deadline))
+        return [f"answer {i}" for i in range(n)]
 
-        def generate(self, messages, *, n, temperature, top_p, seed, grammar, max_tokens):
-            calls.append(("gen", messages, n, temperature, top_p, seed, grammar, max_tokens))
-            return [f"answer {i}" for i in range(n)]
-
-    monkeypatch.setattr(local, "LocalProvider", FakeLocal)
+    monkeypatch.setattr(LocalProvider, "complete", complete)
     p = make_provider("local", model="/models/x.gguf")
-    assert isinstance(p, LocalLLMProvider) and calls == []  # lazy: nothing loaded yet
-    out = p.generate(GenerationRequest(MSGS, n=2, seed=3, grammar="root ::= x", max_tokens=64, temperature=0.8))
+    assert isinstance(p, LocalProvider) and p._server is None  # lazy: nothing loaded yet
+    assert p.model_path == "/models/x.gguf" and p.sequential
+    out = p.generate(GenerationRequest(MSGS, n=2, seed=3, grammar="root ::= x", max_tokens=64, temperature=0.8,
+                                       deadline=12.5))
     assert out == ["answer 0", "answer 1"]
-    assert calls[0] == ("init", "/models/x.gguf", {})
-    _, messages, n, t, top_p, seed, grammar, max_tokens = calls[1]
+    _, messages, n, t, top_p, seed, grammar, max_tokens, deadline = calls[0]
     assert messages == list(MSGS) and (n, t, top_p, seed, grammar, max_tokens) == (2, 0.8, 0.95, 3, "root ::= x", 64)
+    assert deadline == 12.5
 
 
-def test_local_adapter_checks_answer_count(monkeypatch):
-    import llmgpbt.llm._local as local
-
-    class Short:
-        def __init__(self, *a, **k):
-            pass
-
-        def generate(self, messages, **kw):
-            return ["only one"]
-
-    monkeypatch.setattr(local, "LocalProvider", Short)
+def test_local_provider_checks_answer_count(monkeypatch):
+    monkeypatch.setattr(LocalProvider, "complete", lambda self, messages, **kw: ["only one"])
     with pytest.raises(ProviderError, match="returned 1 answers, expected 3"):
-        LocalLLMProvider().generate(GenerationRequest(MSGS, n=3))
+        LocalProvider().generate(GenerationRequest(MSGS, n=3))
+
+
+@pytest.mark.parametrize("scenario,variant", [(1, "detailed"), (1, "minimal"), (2, "detailed"), (2, "minimal")])
+def test_replay_of_the_matching_prompt_does_not_warn(responses_dir, caplog, scenario, variant):
+    rec = load_recording(responses_dir / f"office-s{scenario}-{variant}.json")
+    world = make_world("office", scenario=scenario)
+    # today's prompt: its facts and format example are worded differently from the recorded one
+    msgs = build_prompt(world.catalogue, rec.user, variant=variant, robot=world.robot_description).messages()
+    assert msgs[0]["content"] != rec.system
+    with caplog.at_level("WARNING", logger="llmgpbt.llm"):
+        ReplayProvider(rec, strict=True).generate(GenerationRequest(msgs, n=2, seed=0))
+    assert not caplog.records
+
+
+def test_replay_warns_when_the_prompt_truly_differs(responses_dir, caplog):
+    rec = load_recording(responses_dir / "office-s1-detailed.json")
+    world = make_world("office", scenario=1)
+    minimal = build_prompt(world.catalogue, rec.user, variant="minimal").messages()
+    with pytest.raises(ProviderError, match=r"prompt variant \(recorded: detailed, requested: minimal\)"):
+        ReplayProvider(rec, strict=True).generate(GenerationRequest(minimal, seed=0))
+    other = build_prompt(make_world("office", scenario=2).catalogue, rec.user, variant="detailed").messages()
+    with pytest.raises(ProviderError, match=r"the skills \(not recorded: .*move_pick2"):
+        ReplayProvider(rec, strict=True).generate(GenerationRequest(other, seed=0))
+    p = ReplayProvider(rec)
+    with caplog.at_level("WARNING", logger="llmgpbt.llm"):
+        p.generate(GenerationRequest(minimal, seed=0))
+        p.generate(GenerationRequest(minimal, seed=1))
+    assert len(caplog.records) == 1 and "served anyway" in caplog.records[0].getMessage()

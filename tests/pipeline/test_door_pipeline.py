@@ -22,12 +22,13 @@ def test_generate_evolve_plan_export_on_the_door_world(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert {t["tree"] for t in out["trees"]} <= {"f( task_done? s( go_to_door open_door pass_door close_door ) )",
                                                 "s( go_to_door open_door )"}
-    assert main(["evolve", "--world", "door", "--generations", "40", "--population", "10", "--json", "--quiet"]) == 0
+    assert main(["evolve", "--world", "door", "--method", "paper", "--generations", "40", "--population", "10",
+                 "--json", "--quiet"]) == 0
     evolved = json.loads(capsys.readouterr().out)
     assert evolved["episodes"] > 0
     run = tmp_path / "plan"
     assert main(["plan", "--world", "door", "--provider", "replay", "--responses", rec, "--population", "6",
-                 "--generations", "30", "--out", str(run), "--json", "--quiet"]) == 0
+                 "--method", "paper", "--generations", "30", "--out", str(run), "--json", "--quiet"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["completed"] and summary["best_fitness"] > -10
     best = (run / "best.txt").read_text().strip()

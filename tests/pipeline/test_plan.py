@@ -21,7 +21,7 @@ def provider(answers):
 
 
 def test_plan_writes_the_run_folder(tmp_path):
-    cfg = PlanConfig(population=8, generations=30, patience=None, seed=3)
+    cfg = PlanConfig(population=8, generations=30, patience=None, seed=3, method="paper")
     res = plan("office", {"scenario": 1}, "Take the cube to the place table.", provider([GOOD, BAD]), cfg,
                out=tmp_path)
     for name in ("settings.json", "transcript.json", "candidates.json", "initial_population.csv", "curve.csv",
@@ -44,7 +44,7 @@ def test_plan_writes_the_run_folder(tmp_path):
 
 
 def test_plan_is_reproducible_and_does_not_resimulate_filtered_trees(tmp_path):
-    cfg = PlanConfig(population=6, generations=20, patience=None, seed=1)
+    cfg = PlanConfig(population=6, generations=20, patience=None, seed=1, method="paper")
     a = plan("office", {"scenario": 1}, "task", provider([GOOD]), cfg)
     b = plan("office", {"scenario": 1}, "task", provider([GOOD]), cfg)
     assert a.best_tree == b.best_tree and a.curve == b.curve

@@ -6,9 +6,7 @@ import numpy as np
 import pytest
 
 from llmgpbt.bt import SkillCatalogue, Skill
-from llmgpbt.world import make_world, world_names
-from llmgpbt.world import SkillWorld
-from llmgpbt.world._registry import WorldCheckError, check_world
+from llmgpbt.world import SkillWorld, WorldCheckError, check_world, make_world, world_names
 
 CASES = [(n, o) for n in world_names() for o in ({"scenario": 1}, {"scenario": 2})]
 CASES += [("office", {"scenario": 3, "profile": "stochastic-2", "skills": "noise7"}),

@@ -5,6 +5,7 @@ import pytest
 
 from llmgpbt.bt import parse, size, to_tokens
 from llmgpbt.fitness import Evaluator
+from llmgpbt import UnknownNameError
 from llmgpbt.world import make_world
 
 OPT = {1: "f( task_done? s( go_to_door open_door pass_door close_door ) )",
@@ -37,7 +38,7 @@ def test_yaml_catalogue_and_options():
     world = make_world("door", scenario=2, skills="all")
     assert world.catalogue["unlock_door"].facts
     assert size(parse(OPT[2])) == 9
-    with pytest.raises(Exception, match="did you mean `stochastic`"):
+    with pytest.raises(UnknownNameError, match="did you mean `stochastic`"):
         make_world("door", profile="stochastc")
 
 

@@ -71,7 +71,7 @@ def assert_agree(tokens, scenario: int, profile: str, seed: int):
 # -- random valid trees ---------------------------------------------------
 
 def random_tree(rnd: random.Random, max_depth: int = 5, p_parallel: float = 0.12) -> list[str]:
-    """A random valid tree (section 8 rules) over every office skill, with Parallel nodes."""
+    """A random valid tree (docs/specs.md, "Tree validity") over every office skill, with Parallel nodes."""
     out: list[str] = []
 
     def leaf(kind: str) -> str:

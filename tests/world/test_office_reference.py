@@ -1,4 +1,4 @@
-"""The published reference points (office-world.md section 8) and world rules."""
+"""The published reference points (docs/specs.md, "Reference points") and world rules."""
 
 import numpy as np
 import pytest

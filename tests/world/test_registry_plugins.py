@@ -49,3 +49,35 @@ def test_yaml_errors(text, match):
 def test_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="cannot read"):
         load_catalogue(tmp_path / "nope.yaml")
+
+
+def test_a_factory_must_make_a_world():
+    from llmgpbt.world import register_world
+
+    class NotAWorld:
+        name = "duck"
+
+    register_world("duck-test", NotAWorld)
+    try:
+        with pytest.raises(ConfigError, match="without catalogue, options, run_episode.*subclass llmgpbt.world.World"):
+            make_world("duck-test")
+    finally:
+        from llmgpbt.world._registry import _FACTORIES
+
+        _FACTORIES.pop("duck-test")
+
+
+def test_relative_catalogue_paths(tmp_path, monkeypatch):
+    (tmp_path / "c.yaml").write_text("skills:\n  - {name: go, kind: action, description: go.}\n")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert load_catalogue("c.yaml", base=tmp_path).names == ("go",)  # a folder
+    assert load_catalogue("c.yaml", base=tmp_path / "module.py").names == ("go",)  # a file: its folder
+    module = tmp_path / "mod.py"
+    module.write_text("from llmgpbt.world import load_catalogue\nCAT = load_catalogue('c.yaml')\n")
+    namespace = {"__file__": str(module)}
+    exec(compile(module.read_text(), str(module), "exec"), namespace)  # as a module file would run it
+    assert namespace["CAT"].names == ("go",)
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_catalogue("c.yaml")  # this test module's folder has no c.yaml

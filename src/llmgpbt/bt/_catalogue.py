@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Literal
 
 from .._errors import ConfigError, UnknownNameError, did_you_mean
+from ._tree import is_condition_name
 
 __all__ = ["Skill", "SkillCatalogue"]
 
@@ -35,7 +36,7 @@ class Skill:
             raise ConfigError(f"skill {self.name!r}: kind must be 'action' or 'condition', not {self.kind!r}")
         if not self.name or any(c.isspace() or c in "()[],'\"" for c in self.name):
             raise ConfigError(f"skill name {self.name!r}: must be non-empty, without spaces, brackets, commas or quotes")
-        if (self.kind == "condition") != self.name.endswith("?"):
+        if (self.kind == "condition") != is_condition_name(self.name):
             raise ConfigError(
                 f"skill {self.name!r}: condition names end with '?' and action names do not"
             )

@@ -1,7 +1,8 @@
 """The tick engine: reactive control nodes and the two-tick action protocol.
 
-Semantics are those of the GP-BT benchmark (office-world.md section 5),
-quirks included.  The engine is generic: a world supplies, for every leaf
+Semantics are those of the GP-BT benchmark, quirks included: reactive
+control nodes restart from their first child on every tick, an action
+takes two ticks and keeps its result (:class:`KeptAction`).  The engine is generic: a world supplies, for every leaf
 name, a condition check or an action's three hooks.  The tree is compiled
 into flat lists once; ticking allocates nothing per tick.
 """
@@ -12,9 +13,32 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import Callable, Protocol, Sequence as Seq
 
-from ._tree import CLOSE, FALLBACK, SEQUENCE, parallel_threshold
+from ._tree import CLOSE, FALLBACK, SEQUENCE, is_condition_name, parallel_threshold
 
-__all__ = ["Status", "ActionHooks", "Leaves", "TickEngine", "run_ticks"]
+__all__ = [
+    "Status",
+    "ActionHooks",
+    "Leaves",
+    "KeptAction",
+    "TickEngine",
+    "EpisodeLimits",
+    "EPISODE_LIMITS",
+    "MAX_TICKS",
+    "MAX_FAILURES",
+    "SUCCESS_STREAK",
+    "tick_episode",
+    "run_ticks",
+]
+
+# The episode limits, written once: the Python engines use them through
+# EPISODE_LIMITS, and the build writes them into the C engine's generated
+# header (so keep them plain integer literals).
+#: an episode ends after this many ticks of the root
+MAX_TICKS = 60
+#: ... or when the root has returned FAILURE this many times
+MAX_FAILURES = 5
+#: ... or when the root has returned SUCCESS this many ticks in a row
+SUCCESS_STREAK = 2
 
 
 class Status(IntEnum):
@@ -40,6 +64,50 @@ class ActionHooks:
     after: Callable[[], None] = lambda: None
 
 
+class KeptAction:
+    """The kept-result rule of the benchmark's actions, for one action node.
+
+    An action keeps its last result.  When it is ticked while not RUNNING
+    it is (re)started: its kept result is cleared only if the skill's
+    ``reset()`` condition holds.  Then a cleared result starts the skill
+    (RUNNING), a RUNNING result runs the skill's transition (SUCCESS or
+    FAILURE), and a kept SUCCESS/FAILURE is returned again without running
+    anything.  A halted action keeps its result.  Every Python engine (the
+    tick engine, the BehaviorTree.CPP and py_trees bindings) uses this
+    class; the C engine (``tick_action`` in ``_fast.c``) implements the
+    same rule.
+    """
+
+    __slots__ = ("hooks", "result")
+
+    def __init__(self, hooks: ActionHooks) -> None:
+        self.hooks = hooks
+        self.result: Status | None = None
+
+    def restart(self) -> None:
+        """The action is ticked while not RUNNING: forget the kept result if the reset condition holds."""
+        if self.hooks.reset():
+            self.result = None
+
+    def step(self) -> Status:
+        """Start the skill, run it, or return the kept result; the new result is kept."""
+        r = self.result
+        if r is None:
+            self.hooks.start()
+            r = Status.RUNNING
+        elif r == Status.RUNNING:
+            r = Status.SUCCESS if self.hooks.execute() else Status.FAILURE
+            self.hooks.after()
+        self.result = r
+        return r
+
+    def tick(self, running: bool) -> Status:
+        """One tick of the action; ``running`` is whether the node's last status was RUNNING."""
+        if not running:
+            self.restart()
+        return self.step()
+
+
 class Leaves(Protocol):
     """Binds leaf names to a world's state."""
 
@@ -49,7 +117,6 @@ class Leaves(Protocol):
 
 
 _SEQ, _FB, _PAR, _ACT, _COND = range(5)
-_NONE = -1  # an action's kept result before it ever started
 
 
 class TickEngine:
@@ -75,19 +142,18 @@ class TickEngine:
                 kind.append(_SEQ if tok == SEQUENCE else _FB if tok == FALLBACK else _PAR)
                 hooks.append(None)
                 stack.append(i)
-            elif tok.endswith("?"):
+            elif is_condition_name(tok):
                 kind.append(_COND)
                 hooks.append(leaves.condition(tok))
             else:
                 kind.append(_ACT)
-                hooks.append(leaves.action(tok))
+                hooks.append(KeptAction(leaves.action(tok)))
         self._kind = kind
         self._children = children
         self._threshold = threshold
         self._hooks = hooks
         n = len(kind)
         self.status = [Status.INVALID] * n
-        self._result = [_NONE] * n
         self._decider = [-1] * n
 
     def tick(self) -> Status:
@@ -98,27 +164,13 @@ class TickEngine:
         if k == _COND:
             s = Status.SUCCESS if self._hooks[i]() else Status.FAILURE  # type: ignore[operator]
         elif k == _ACT:
-            s = self._tick_action(i)
+            s = self._hooks[i].tick(self.status[i] == Status.RUNNING)  # type: ignore[union-attr]
         elif k == _PAR:
             s = self._tick_parallel(i)
         else:
             s = self._tick_control(i, Status.FAILURE if k == _SEQ else Status.SUCCESS)
         self.status[i] = s
         return s
-
-    def _tick_action(self, i: int) -> Status:
-        h: ActionHooks = self._hooks[i]  # type: ignore[assignment]
-        if self.status[i] != Status.RUNNING and h.reset():
-            self._result[i] = _NONE
-        r = self._result[i]
-        if r == _NONE:
-            h.start()
-            r = Status.RUNNING
-        elif r == Status.RUNNING:
-            r = Status.SUCCESS if h.execute() else Status.FAILURE
-            h.after()
-        self._result[i] = r
-        return Status(r)
 
     def _tick_control(self, i: int, stop_on: Status) -> Status:
         kids = self._children[i]
@@ -169,20 +221,42 @@ class TickEngine:
                 self._halt(c)
 
 
-def run_ticks(engine: TickEngine, max_ticks: int = 60, max_failures: int = 5, success_streak: int = 2) -> int:
-    """Tick the root until the episode ends (section 6); returns the ticks made."""
+@dataclass(frozen=True)
+class EpisodeLimits:
+    """When an episode ends: after ``max_ticks`` ticks, the ``max_failures``-th root FAILURE,
+    or ``success_streak`` root SUCCESSes in a row."""
+
+    max_ticks: int = MAX_TICKS
+    max_failures: int = MAX_FAILURES
+    success_streak: int = SUCCESS_STREAK
+
+
+#: the benchmark's episode limits
+EPISODE_LIMITS = EpisodeLimits()
+
+
+def tick_episode(tick: Callable[[], Status], limits: EpisodeLimits = EPISODE_LIMITS) -> tuple[Status, ...]:
+    """Tick a root (any tick function) until the episode ends; the root's statuses, tick by tick."""
+    out: list[Status] = []
     failures = streak = 0
-    for t in range(1, max_ticks + 1):
-        s = engine.tick()
+    for _ in range(limits.max_ticks):
+        s = tick()
+        out.append(s)
         if s == Status.FAILURE:
             failures += 1
             streak = 0
-            if failures >= max_failures:
-                return t
+            if failures >= limits.max_failures:
+                break
         elif s == Status.SUCCESS:
             streak += 1
-            if streak >= success_streak:
-                return t
+            if streak >= limits.success_streak:
+                break
         else:
             streak = 0
-    return max_ticks
+    return tuple(out)
+
+
+def run_ticks(engine: TickEngine, max_ticks: int = MAX_TICKS, max_failures: int = MAX_FAILURES,
+              success_streak: int = SUCCESS_STREAK) -> int:
+    """Tick the engine's root until the episode ends (:func:`tick_episode`); returns the ticks made."""
+    return len(tick_episode(engine.tick, EpisodeLimits(max_ticks, max_failures, success_streak)))

@@ -1,4 +1,4 @@
-"""Validity of a tree in token form (office-world.md section 8).
+"""Validity of a tree in token form (the benchmark's rules, listed in :data:`PROBLEM_KINDS`).
 
 Two entry points: :func:`validate_tokens` reports *every* problem (for
 users and for the LLM feedback loop); :func:`is_valid_tokens` is the
@@ -11,9 +11,10 @@ from typing import Collection, Sequence as Seq
 
 from .._errors import Problem, TreeValidationError, did_you_mean
 from ._catalogue import SkillCatalogue
-from ._tree import CLOSE, FALLBACK, SEQUENCE, is_control_token, parallel_threshold
+from ._limits import MAX_PROBLEMS, TreeBudget
+from ._tree import CLOSE, CONDITION_SUFFIX, FALLBACK, SEQUENCE, is_condition_name, is_control_token, parallel_threshold
 
-__all__ = ["validate_tokens", "check_tokens", "is_valid_tokens", "PROBLEM_KINDS"]
+__all__ = ["validate_tokens", "check_tokens", "check_tree_limits", "is_valid_tokens", "PROBLEM_KINDS"]
 
 #: every ``Problem.kind`` the validator emits
 PROBLEM_KINDS = (
@@ -29,6 +30,7 @@ PROBLEM_KINDS = (
     "nested_same_control",
     "last_child_condition",
     "parallel_threshold",
+    "more_problems",
 )
 
 
@@ -40,18 +42,7 @@ def _known(names: "SkillCatalogue | Collection[str] | None") -> Collection[str] 
     return names
 
 
-def validate_tokens(
-    tokens: Seq[object], names: "SkillCatalogue | Collection[str] | None" = None
-) -> list[Problem]:
-    """Every problem of ``tokens``; an empty list means the tree is valid.
-
-    ``names`` are the known leaf names (a catalogue or a collection); with
-    ``None`` any leaf name is accepted.
-    """
-    known = _known(names)
-    if len(tokens) == 0:
-        return [Problem("empty", "the tree is empty: expected at least one node")]
-    problems: list[Problem] = []
+def _strings(tokens: Seq[object], problems: list[Problem]) -> list[str]:
     toks: list[str] = []
     for i, t in enumerate(tokens):
         if isinstance(t, str):
@@ -59,57 +50,123 @@ def validate_tokens(
         else:
             problems.append(Problem("not_a_string", f"expected a node name (a string), got {type(t).__name__}", i))
             toks.append("<?>")  # a placeholder leaf keeps the structure checks going
-    # frames: [open token, its index, child count, index of the last child];
-    # a root that is not a control node gets a virtual frame (token None) so
-    # the rest of the list is still checked
-    stack: list[list] = []
-    if len(toks) > 1 and not toks[0].endswith("("):
-        problems.append(Problem("root_not_control", "a tree of more than one node must start with a control node (s( f( p<z>( )", 0, toks[0]))
-        stack.append([None, -1, 0, -1])
-    root_closed = False
+    return toks
+
+
+def _over_limit(toks: list[str]) -> Problem | None:
+    budget = TreeBudget()
     for i, t in enumerate(toks):
-        if root_closed:
-            problems.append(Problem("after_root", "the root is already closed here: nothing may follow it", i, t))
-            break
-        if t == CLOSE:
-            if not stack or stack[-1][0] is None:
-                problems.append(Problem("extra_close", "`)` closes nothing: no control node is open", i, t))
-                continue
-            opener, at, count, last = stack.pop()
-            if count == 0:
-                problems.append(Problem("empty_control", f"`)` right after `{opener}`: a control node needs children", i, t))
-            elif _is_condition(toks[last]):
-                problems.append(Problem("last_child_condition", f"condition `{toks[last]}` is the last child of `{opener}` (token {at})", last, toks[last]))
-            z = parallel_threshold(opener)
-            if z is not None and count and not 1 <= z <= count:
-                problems.append(Problem("parallel_threshold", f"`{opener}` needs a success threshold between 1 and its {count} children", at, opener))
-            root_closed = not stack
-            continue
-        if stack:
-            parent = stack[-1]
+        problem = budget.over(t, i)
+        if problem is not None:
+            return problem
+    return None
+
+
+class _Checker:
+    """One pass over the tokens with a stack of open control nodes."""
+
+    def __init__(self, toks: list[str], known: Collection[str] | None, problems: list[Problem]) -> None:
+        self.toks = toks
+        self.known = known
+        self.problems = problems
+        # frames: [open token, its index, child count, index of the last child]; a root that is
+        # not a control node gets a virtual frame (token None) so the rest of the list is still checked
+        self.stack: list[list] = []
+
+    def add(self, kind: str, message: str, index: int | None, token: str | None = None) -> None:
+        self.problems.append(Problem(kind, message, index, token))
+
+    def run(self) -> None:
+        toks = self.toks
+        if len(toks) > 1 and not toks[0].endswith("("):
+            self.add("root_not_control", "a tree of more than one node must start with a control node "
+                     "(s( f( p<z>( )", 0, toks[0])
+            self.stack.append([None, -1, 0, -1])
+        for i, t in enumerate(toks):
+            if t == CLOSE:
+                if self.close(i, t):
+                    if i + 1 < len(toks):
+                        self.add("after_root", "the root is already closed here: nothing may follow it",
+                                 i + 1, toks[i + 1])
+                    break
+            else:
+                self.node(i, t)
+        if self.stack and self.stack[-1][0] is None:
+            self.stack.pop()
+        for opener, at, _, _ in reversed(self.stack):
+            self.add("unclosed", f"`{opener}` opened at token {at} is never closed: expected `)`", len(toks))
+
+    def close(self, i: int, t: str) -> bool:
+        """Handle a `)`; true when it closed the root."""
+        if not self.stack or self.stack[-1][0] is None:
+            self.add("extra_close", "`)` closes nothing: no control node is open", i, t)
+            return False
+        opener, at, count, last = self.stack.pop()
+        toks = self.toks
+        if count == 0:
+            self.add("empty_control", f"`)` right after `{opener}`: a control node needs children", i, t)
+        elif is_condition_name(toks[last]):
+            self.add("last_child_condition", f"condition `{toks[last]}` is the last child of `{opener}` "
+                     f"(token {at})", last, toks[last])
+        z = parallel_threshold(opener)
+        if z is not None and count and not 1 <= z <= count:
+            self.add("parallel_threshold", f"`{opener}` needs a success threshold between 1 and its {count} "
+                     "children", at, opener)
+        return not self.stack
+
+    def node(self, i: int, t: str) -> None:
+        if self.stack:
+            parent = self.stack[-1]
             parent[2] += 1
             parent[3] = i
             if (t == SEQUENCE or t == FALLBACK) and t == parent[0]:
                 kind = "sequence" if t == SEQUENCE else "fallback"
-                problems.append(Problem("nested_same_control", f"a {kind} directly inside a {kind}", i, t))
+                self.add("nested_same_control", f"a {kind} directly inside a {kind}", i, t)
         if t.endswith("("):  # a control node; an unknown one still opens a level
             if not is_control_token(t):
-                problems.append(Problem("unknown_node", f"unknown control node `{t}` (expected s( f( or p<z>( )", i, t))
-            stack.append([t, i, 0, i])
-            continue
+                self.add("unknown_node", f"unknown control node `{t}` (expected s( f( or p<z>( )", i, t)
+            self.stack.append([t, i, 0, i])
+            return
+        known = self.known
         if known is not None and t not in known and t != "<?>":
-            problems.append(Problem("unknown_node", f"unknown node `{t}` (not a skill of this robot){did_you_mean(t, known)}", i, t))
-        if i + 1 < len(toks) and toks[i + 1] == t and _is_condition(t):
-            problems.append(Problem("repeated_condition", f"condition `{t}` immediately repeated", i + 1, t))
-    if stack and stack[-1][0] is None:
-        stack.pop()
-    for opener, at, _, _ in reversed(stack):
-        problems.append(Problem("unclosed", f"`{opener}` opened at token {at} is never closed: expected `)`", len(toks)))
-    return problems
+            # "did you mean" costs a fuzzy match: only for the problems that will be shown
+            hint = did_you_mean(t, known) if len(self.problems) < MAX_PROBLEMS else ""
+            self.add("unknown_node", f"unknown node `{t}` (not a skill of this robot){hint}", i, t)
+        toks = self.toks
+        if i + 1 < len(toks) and toks[i + 1] == t and is_condition_name(t):
+            self.add("repeated_condition", f"condition `{t}` immediately repeated", i + 1, t)
 
 
-def _is_condition(token: str) -> bool:
-    return token.endswith("?")
+def _capped(problems: list[Problem]) -> list[Problem]:
+    if len(problems) <= MAX_PROBLEMS:
+        return problems
+    more = len(problems) - MAX_PROBLEMS
+    return problems[:MAX_PROBLEMS] + [Problem("more_problems", f"... and {more} more problem(s)")]
+
+
+def validate_tokens(
+    tokens: Seq[object], names: "SkillCatalogue | Collection[str] | None" = None
+) -> list[Problem]:
+    """Every problem of ``tokens`` (the first :data:`MAX_PROBLEMS`, then a count); empty means valid.
+
+    ``names`` are the known leaf names (a catalogue or a collection); with
+    ``None`` any leaf name is accepted.  One linear pass, no recursion: any
+    size and depth is checked (the readers of untrusted text bound both
+    first; :func:`check_tree_limits` applies the same limits to a list).
+    """
+    if len(tokens) == 0:
+        return [Problem("empty", "the tree is empty: expected at least one node")]
+    problems: list[Problem] = []
+    toks = _strings(tokens, problems)
+    _Checker(toks, _known(names), problems).run()
+    return _capped(problems)
+
+
+def check_tree_limits(tokens: Seq[str]) -> None:
+    """Raise :class:`TreeValidationError` if ``tokens`` pass a tree limit (tokens, nesting, name length)."""
+    problem = _over_limit(list(tokens))
+    if problem is not None:
+        raise TreeValidationError([problem])
 
 
 def check_tokens(tokens: Seq[object], names: "SkillCatalogue | Collection[str] | None" = None) -> tuple[str, ...]:
@@ -141,7 +198,7 @@ def is_valid_tokens(tokens: Seq[str], known: Collection[str]) -> bool:
     for i in range(1, n):
         t = tokens[i]
         if t == CLOSE:
-            if counts[-1] == 0 or prev[-1] == "?":  # empty, or a condition as last child
+            if counts[-1] == 0 or prev[-1] == CONDITION_SUFFIX:  # empty, or a condition as last child
                 return False
             kinds.pop()
             counts.pop()
@@ -154,7 +211,7 @@ def is_valid_tokens(tokens: Seq[str], known: Collection[str]) -> bool:
                     return False
                 kinds.append(t)
                 counts.append(0)
-            elif t not in known or (t == prev and t[-1] == "?"):
+            elif t not in known or (t == prev and t[-1] == CONDITION_SUFFIX):
                 return False
         prev = t
     return False

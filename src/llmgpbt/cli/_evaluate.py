@@ -1,4 +1,14 @@
-"""``llmgpbt evaluate``: fitness of trees in a world, with the cost terms."""
+"""``llmgpbt evaluate``: fitness of trees in a world, with the cost terms.
+
+Seeding: with ``--seed S --episodes N`` every tree draws its N episodes, one
+after the other, from ``llmgpbt.pipeline.evaluation_rng(S)``
+(``numpy.random.default_rng([S, 0])``), whatever its place in a ``--trees``
+file: the printed figure is a pure function of (tree, world options, S, N),
+the trees of one file are compared on common random numbers, and the
+``llmgpbt evaluate ... --seed S --episodes N`` command a ``plan`` / ``evolve``
+summary prints reproduces its figure digit for digit
+(``llmgpbt.pipeline.evaluate_seeded`` is the same rule).
+"""
 
 from __future__ import annotations
 
@@ -6,31 +16,34 @@ import argparse
 import math
 import sys
 
-import numpy as np
-
 from .._errors import ConfigError, ParseError
 from ..bt import depth, parse_tokens, size, to_compact, tokenize
 from ..fitness import Evaluator
-from ._common import add_world_options, print_json, read_tree_lines, world_from_args
+from ..pipeline import evaluation_rng as episode_rng  # the one seeding rule, shared with plan / evolve summaries
+from ._common import add_tree_inputs, add_world_options, episodes_int, print_json, seed_int, tree_inputs, \
+    world_from_args
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="simulate trees and print their fitness and cost terms",
-                       description="Simulate behaviour trees in a world and print fitness, completion and cost terms.")
-    p.add_argument("tree", nargs="?", help="a tree: compact `f( a? s( b c ) )`, list `['f(', ...]` or functional form")
-    p.add_argument("--trees", metavar="FILE", help="a file with one tree per line (compact or list form)")
+                       description="Simulate behaviour trees in a world and print fitness, completion and cost "
+                                   "terms.  A bad line of a --trees file is reported (exit status 2) and the "
+                                   "other trees are still evaluated.")
+    add_tree_inputs(p)
     add_world_options(p)
-    p.add_argument("--episodes", type=int, default=1, help="episodes per tree, averaged (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0); tree i uses the stream (seed, i)")
+    p.add_argument("--episodes", type=episodes_int, default=1, help="episodes per tree, averaged (default 1)")
+    p.add_argument("--seed", type=seed_int, default=0,
+                   help="random seed, 0 <= S < 2**63 (default 0); every tree draws its episodes from the stream "
+                        "of S, so the same tree, seed and episodes give the same figure")
     p.add_argument("--json", action="store_true", help="one JSON object per tree")
     return p
 
 
-def _one(world, evaluator, text: str, index: int, seed: int) -> dict:
+
+def _one(world, evaluator, text: str, seed: int) -> dict:
     tokens = tokenize(text)
-    node = parse_tokens(tokens, getattr(world, "known_nodes", None) or world.catalogue.names)
-    rng = np.random.default_rng([seed, index])
-    res = evaluator(tokens, rng)
+    node = parse_tokens(tokens, world.known_nodes)
+    res = evaluator(tokens, episode_rng(seed))
     return {
         "tree": to_compact(node),
         "fitness_mean": res.fitness,
@@ -57,30 +70,30 @@ def _table(row: dict) -> str:
     return "\n".join(lines)
 
 
+def _report_bad(args: argparse.Namespace, text: str, line: int, exc: ParseError) -> None:
+    where = f"line {line}: " if args.trees else ""
+    if args.json:
+        print_json({"tree": text, "line": line or None, "error": str(exc),
+                    "problems": [{"kind": p.kind, "index": p.index, "token": p.token, "message": p.message}
+                                 for p in exc.problems]})
+    print(f"llmgpbt evaluate: error: {where}{exc}", file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
-    if args.episodes < 1:
-        raise ConfigError(f"--episodes must be at least 1, not {args.episodes}")
-    if (args.tree is None) == (args.trees is None):
-        raise ConfigError("give either a TREE or --trees FILE")
+    items = tree_inputs(args)  # every input problem is found before any simulation
     world = world_from_args(args)
     evaluator = Evaluator(world, episodes=args.episodes)
-    items = [(0, args.tree)] if args.tree is not None else read_tree_lines(args.trees)
     status = 0
-    for index, (line, text) in enumerate(items):
-        where = f"line {line}: " if args.trees else ""
+    for item in items:
         try:
-            row = _one(world, evaluator, text, index, args.seed)
+            row = _one(world, evaluator, item.text, args.seed)
         except ParseError as exc:
             status = 2
-            if args.json:
-                print_json({"tree": text, "line": line or None, "error": str(exc),
-                            "problems": [{"kind": p.kind, "index": p.index, "token": p.token, "message": p.message}
-                                         for p in exc.problems]})
-            print(f"llmgpbt evaluate: {where}{exc}", file=sys.stderr)
+            _report_bad(args, item.text, item.line_no, exc)
             continue
         if args.json:
             if not all(math.isfinite(v) for v in (row["fitness_mean"], row["fitness_std"])):
-                raise ConfigError(f"{where}non-finite fitness")
+                raise ConfigError(f"{f'line {item.line_no}: ' if args.trees else ''}non-finite fitness")
             print_json(row)
         else:
             print(_table(row))

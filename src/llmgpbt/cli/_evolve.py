@@ -1,57 +1,78 @@
-"""``llmgpbt evolve``: run the GP (gp.md) on a world, from random trees or a file of trees."""
+"""``llmgpbt evolve``: a search (the refinement search, or the paper's GP) on a world, from random trees or a file."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
-from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from .._errors import ConfigError, ParseError
-from ._common import Progress
+from ._common import (
+    MAX_INITIAL_NODES,
+    Progress,
+    add_world_options,
+    bounded_int,
+    check_out_path,
+    episodes_int,
+    finite_float,
+    fraction,
+    generations_int,
+    nonneg_int,
+    population_int,
+    print_json,
+    seed_int,
+    workers_int,
+    world_options,
+)
+from ._summary import add_search_options, outcome_lines, print_lines, search_option_errors
 
-__all__ = ["add_parser", "run", "read_trees"]
+__all__ = ["add_parser", "read_trees", "run"]
+
+#: options of the paper's GP only (flag -> GPParams field)
+_PAPER_ONLY = {"--generations": "generations", "--crossover": "crossover", "--mutation": "mutation",
+               "--elitism": "elitism", "--mutation-kinds": "mutation_kinds", "--mutation-parents": "mutation_parents",
+               "--episodes-per-tree": "episodes_per_tree", "--patience": "patience"}
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "evolve",
-        help="refine behaviour trees by genetic programming",
-        description="Run the benchmark's genetic programming (the paper's Table 1 by default) on a world, "
-                    "seeded with random trees or the trees of a file.",
+        help="refine behaviour trees by a search (refinement search or the paper's GP)",
+        description="Search for a behaviour tree on a world, from random trees (GP-BT; with the default "
+                    "--method refine: our improved GP-BT) or from the trees of a file.  --method paper runs the "
+                    "benchmark's genetic programming exactly (the paper's Table 1 by default).",
     )
-    g = p.add_argument_group("world")
-    g.add_argument("--world", default="office", help="world name (default: office)")
-    g.add_argument("--scenario", type=int, default=1, help="office scenario 1, 2 or 3 (default: 1)")
-    g.add_argument("--profile", default="deterministic", help="failure profile (default: deterministic)")
-    g.add_argument("--skills", default="minimal", help="office skill set (default: minimal)")
-    g.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                   help="further world option (repeatable)")
-    g = p.add_argument_group("GP (defaults: the paper's Table 1)")
-    g.add_argument("--population", type=int, default=30)
-    g.add_argument("--generations", type=int, default=8000)
-    g.add_argument("--crossover", type=float, default=0.4, help="fraction of crossover parents")
-    g.add_argument("--mutation", type=float, default=0.6, help="fraction of mutation parents")
-    g.add_argument("--elitism", type=float, default=0.1, help="fraction of elites")
-    g.add_argument("--mutation-kinds", default="0.3,0.4,0.3", metavar="C,A,D",
-                   help="probabilities of change, add, delete (default 0.3,0.4,0.3; the benchmark script: 0.3,0.5,0.2)")
-    g.add_argument("--mutation-parents", choices=("intended", "published"), default="intended",
-                   help="intended rule, or the published code's slip (first part of the population list)")
-    g.add_argument("--initial-nodes", type=int, default=4, help="nodes of a random initial tree")
-    g.add_argument("--episodes-per-tree", type=int, default=1, help="episodes averaged per tree")
-    g.add_argument("--seed", type=int, default=0)
+    add_world_options(p)
+    g = p.add_argument_group("search")
+    add_search_options(g, budget_help="; default: the method's own")
+    g.add_argument("--population", type=population_int, default=None,
+                   help="population (paper: 30; refine: its initial trees, default 16)")
+    g.add_argument("--initial-nodes", type=bounded_int(1, MAX_INITIAL_NODES), default=None,
+                   help="nodes of a random initial tree (default 4)")
+    g.add_argument("--seed", type=seed_int, default=0)
     g.add_argument("--init", default="random", metavar="random|FILE",
                    help="initial trees: random, or a file with one tree per line (compact or list form)")
-    g.add_argument("--target", type=float, default=None, help="stop once the best fitness reaches this")
-    g.add_argument("--patience", type=int, default=None, help="stop after this many generations without improvement")
+    g.add_argument("--target", type=finite_float, default=None, help="stop once the best fitness reaches this")
+    g = p.add_argument_group("--method paper (defaults: the paper's Table 1)")
+    g.add_argument("--generations", type=generations_int, default=None, help="generations (default 8000)")
+    g.add_argument("--crossover", type=fraction, default=None, help="fraction of crossover parents (0.4)")
+    g.add_argument("--mutation", type=fraction, default=None, help="fraction of mutation parents (0.6)")
+    g.add_argument("--elitism", type=fraction, default=None, help="fraction of elites (0.1)")
+    g.add_argument("--mutation-kinds", default=None, metavar="C,A,D",
+                   help="probabilities of change, add, delete (default 0.3,0.4,0.3; the benchmark script: 0.3,0.5,0.2)")
+    g.add_argument("--mutation-parents", choices=("intended", "published"), default=None,
+                   help="intended rule (default), or the published code's slip (first part of the population list)")
+    g.add_argument("--episodes-per-tree", type=episodes_int, default=None, help="episodes averaged per tree (1)")
+    g.add_argument("--patience", type=nonneg_int, default=None,
+                   help="stop after this many generations without improvement")
     g = p.add_argument_group("run")
     g.add_argument("--out", default=None, metavar="DIR", help="write records, checkpoints and the curve here")
     g.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
-    g.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
-                   help="checkpoint every N generations (default 100 with --out, 0 = never)")
-    g.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
+    g.add_argument("--force", action="store_true", help="overwrite the run already in --out")
+    g.add_argument("--checkpoint-every", type=nonneg_int, default=None, metavar="N",
+                   help="checkpoint every N generations / steps (default 100 with --out, 0 = never)")
+    g.add_argument("--workers", type=workers_int, default=1, help="evaluation processes (default 1)")
     g.add_argument("--backend", choices=("process", "ray"), default="process", help="parallel backend")
     g.add_argument("--json", action="store_true", help="print the final summary as one JSON object")
     g.add_argument("--quiet", action="store_true", help="no progress output")
@@ -68,112 +89,135 @@ def _parse_kinds(text: str) -> tuple[float, float, float]:
     return parts  # type: ignore[return-value]
 
 
-def _parse_options(items: Sequence[str]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--option: expected KEY=VALUE, got {item!r}")
-        try:
-            out[key] = json.loads(value)
-        except ValueError:
-            out[key] = value
-    return out
-
-
 def read_trees(path: str, catalogue: Any, nodes: Any) -> list[tuple[str, ...]]:
     """Trees of a file, one per line (blank lines and ``#`` comments skipped); errors name the line."""
-    from ..bt import tokenize, validate_tokens
+    from ..bt import read_tree_lines, tokenize, validate_tokens
 
-    try:
-        text = Path(path).read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"--init: cannot read {path!r}: {exc}") from None
     trees = []
-    for lineno, line in enumerate(text.splitlines(), 1):
-        line = line.strip()
-        if not line or line.startswith("#"):
-            continue
+    for item in read_tree_lines(path, what="--init file"):
+        where = f"{path}:{item.line_no}"
         try:
-            tokens = tokenize(line)
+            tokens = tokenize(item.text)
         except ParseError as exc:
-            raise ConfigError(f"{path}:{lineno}: {exc}") from None
+            raise ConfigError(f"{where}: {exc}") from None
         problems = validate_tokens(tokens, catalogue)
         if problems:
             listed = "\n".join(f"  - {p}" for p in problems)
-            raise ConfigError(f"{path}:{lineno}: invalid tree:\n{listed}")
+            raise ConfigError(f"{where}: invalid tree:\n{listed}")
         if not nodes.is_valid(tokens):
-            raise ConfigError(f"{path}:{lineno}: the GP uses only s( and f( control nodes")
+            raise ConfigError(f"{where}: the search uses only s( and f( control nodes")
         trees.append(tuple(tokens))
-    if not trees:
-        raise ConfigError(f"--init: {path!r} holds no tree")
     return trees
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..gp import GPParams, evolve, make_map
-    from ..pipeline._evolve_world import WorldFitness
+def _params(args: argparse.Namespace) -> Any:
+    from ..pipeline import method_params
 
-    # -- everything checked before any work
-    c, a, d = _parse_kinds(args.mutation_kinds)
-    params = GPParams(population=args.population, generations=args.generations, crossover=args.crossover,
-                      mutation=args.mutation, elitism=args.elitism, p_change=c, p_add=a, p_delete=d,
-                      initial_nodes=args.initial_nodes, episodes_per_tree=args.episodes_per_tree,
-                      target=args.target, patience=args.patience, mutation_parents=args.mutation_parents)
-    if args.workers < 1:
-        raise ConfigError(f"--workers must be at least 1, not {args.workers}")
+    given = {flag: getattr(args, field) for flag, field in _PAPER_ONLY.items()}
+    search_option_errors(args.method, given)
+    common = {"population": args.population, "initial_nodes": args.initial_nodes, "target": args.target}
+    if args.method != "paper":  # --budget sets the refinement search's own budget (RunOptions only lowers it)
+        return method_params(args.method, **common, budget=args.episode_budget)
+    paper = {field: getattr(args, field) for field in _PAPER_ONLY.values() if field != "mutation_kinds"}
+    if args.mutation_kinds is not None:
+        paper["p_change"], paper["p_add"], paper["p_delete"] = _parse_kinds(args.mutation_kinds)
+    return method_params("paper", **common, **paper)
+
+
+def _checkpoint_every(args: argparse.Namespace) -> int:
     every = args.checkpoint_every
     if every is None:
         every = 100 if args.out else 0
-    if every < 0:
-        raise ConfigError(f"--checkpoint-every must be 0 or more, not {every}")
     if every and not args.out:
         raise ConfigError("--checkpoint-every needs --out DIR")
     if args.resume and not args.out:
         raise ConfigError("--resume needs --out DIR (the directory of the run to continue)")
-    options = _parse_options(args.option)
-    if args.world == "office":
-        options = {"scenario": args.scenario, "profile": args.profile, "skills": args.skills, **options}
-    fitness = WorldFitness(args.world, options)
-    nodes = fitness.nodes
-    initial = None
-    if args.init != "random":
-        initial = read_trees(args.init, fitness.world.catalogue, nodes)
-        if len(initial) > params.population:
-            raise ConfigError(f"--init: {args.init!r} holds {len(initial)} trees, more than the population "
-                              f"({params.population})")
+    if args.resume and args.force:
+        raise ConfigError("--resume continues the run in --out, --force overwrites it: give one of them")
     if args.out:
-        out = Path(args.out)
-        if out.exists() and not out.is_dir():
-            raise ConfigError(f"--out {args.out!r} is not a directory")
-        if not args.resume and out.is_dir() and (out / "records.jsonl").exists():
-            print(f"llmgpbt evolve: note: overwriting the run in {args.out}", file=sys.stderr)
-    settings = {"world": args.world, "world_options": options}
-    progress = Progress(params.generations, sys.stderr, args.quiet)
+        check_out_path(args.out, "folder")
+    return every
+
+
+def _initial(args: argparse.Namespace, fitness: Any, params: Any) -> list | None:
+    if args.init == "random":
+        return None
+    initial = read_trees(args.init, fitness.world.catalogue, fitness.nodes)
+    if len(initial) > params.population:
+        raise ConfigError(f"--init: {args.init!r} holds {len(initial)} trees, more than the population "
+                          f"({params.population})")
+    return initial
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..gp import RunOptions, make_map
+    from ..pipeline import WorldFitness, reevaluate, search
+
+    # -- everything checked before any work
+    params = _params(args)
+    every = _checkpoint_every(args)
+    options = world_options(args)
+    fitness = WorldFitness(args.world, options)
+    initial = _initial(args, fitness, params)
+    progress = _progress(args, params)
     pool = make_map(args.workers, args.backend)
+    title = " ".join([args.world, *(f"{k} {v}" for k, v in options.items() if isinstance(v, (str, int))),
+                      f"seed {args.seed}", f"({args.method})"])
+    run_opts = RunOptions(out=args.out, checkpoint_every=every, resume=args.resume, force=args.force,
+                          progress=progress, settings={"world": args.world, "world_options": options},
+                          budget=args.episode_budget, title=title, log=_log(args),
+                          # refine counts as converged only once its best tree does the task (as in plan); the
+                          # paper's --patience keeps its published meaning
+                          patience_if=None if args.method == "paper" else (lambda tree: fitness.score(tree, 0)[1]))
     try:
-        title = f"{args.world} " + (f"scenario {args.scenario} {args.profile} " if args.world == "office" else "") + \
-                f"seed {args.seed}"
-        result = evolve(initial, fitness, params=params, rng=args.seed, nodes=nodes, map=pool, out=args.out,
-                        checkpoint_every=every, resume=args.resume, progress=progress, settings=settings,
-                        title=title)
+        result = search(args.method, initial, fitness, nodes=fitness.nodes, rng=args.seed, params=params,
+                        map=pool, run=run_opts)
     finally:
         progress.close()
         close = getattr(pool, "close", None)
         if close is not None:
             close()
-    summary = result.summary()
-    summary["seed"] = args.seed
+    best = tuple(result.best_tree)
+    reev = None if args.reevaluate == 0 else reevaluate(fitness.world, best, seed=args.seed,
+                                                         episodes=args.reevaluate, weights=fitness.weights)
+    _report(args, result, reev, fitness, options)
+    return 0
+
+
+def _log(args: argparse.Namespace) -> Any:
+    def log(message: str) -> None:
+        if not args.quiet:
+            print(f"llmgpbt evolve: {message}", file=sys.stderr)
+
+    return log
+
+
+def _progress(args: argparse.Namespace, params: Any) -> Progress:
+    if args.method == "paper":
+        return Progress(params.generations, sys.stderr, args.quiet)
+    return Progress(args.episode_budget or params.budget, sys.stderr, args.quiet, unit="episodes")
+
+
+def _report(args: argparse.Namespace, result: Any, reev: Any, fitness: Any, options: dict) -> None:
+    best = tuple(result.best_tree)
+    done = fitness.score(best, 0)[1] if reev is None else reev.completed_rate == 1.0
+    known = fitness.world.reference().best_fitness
+    summary = dict(result.summary(), seed=args.seed, completed=done,
+                   completed_rate=(1.0 if done else 0.0) if reev is None else reev.completed_rate,
+                   reevaluated=None if reev is None else reev.to_dict(), best_known=known)
     if args.out:
         summary["out"] = os.fspath(args.out)
     if args.json:
-        print(json.dumps(summary))
-    else:
-        print(f"best fitness  {result.best_fitness:.4f}")
-        print(f"best tree     {summary['best_tree']}")
-        print(f"episodes      {result.episodes}")
-        print(f"generations   {result.generations} ({result.stopped})")
-        print(f"seconds       {result.seconds:.1f}")
-        if args.out:
-            print(f"records       {args.out}")
-    return 0
+        print_json(summary)
+        return
+    lines = [f"best tree     {summary['best_tree']}"]
+    lines += outcome_lines(best, result.best_fitness, reev, known, args.world, options, width=14)
+    if reev is None:
+        lines.append(f"completed     {'yes' if done else 'no'} (one episode, seed 0)")
+    lines += [f"episodes      {result.episodes}; the returned tree was first evaluated after {result.episodes_to_best}",
+              f"search        {result.method}: {result.generations} "
+              f"{'generations' if result.method == 'paper' else 'steps'}, stopped: {result.stopped}",
+              f"seconds       {result.seconds:.1f}"]
+    if args.out:
+        lines.append(f"records       {args.out}")
+    print_lines(lines, sys.stdout)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 import traceback
@@ -12,6 +11,7 @@ from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
 from .._errors import ConfigError, LlmgpbtError
+from .._io import write_json
 from ._suite import RunSpec
 
 __all__ = ["run_all", "load_result", "RESULT_FILE"]
@@ -31,27 +31,18 @@ def load_result(run_dir: Path) -> dict | None:
     return data if data.get("finished") else None
 
 
-def _write_atomic(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=1, allow_nan=True))
-    os.replace(tmp, path)
-
-
 def _execute(spec_dict: dict, run_dir: str) -> dict:
     # in a worker process: import here so the pool start-up stays cheap
-    from ..pipeline import execute_run
+    from ._run import execute_run
 
     spec = RunSpec(**spec_dict)
     path = Path(run_dir)
     path.mkdir(parents=True, exist_ok=True)
-    (path / "spec.json").write_text(json.dumps(spec.to_dict(), indent=1))
+    write_json(path / "spec.json", spec.to_dict())
     result = execute_run(spec, path)
     result["finished"] = True
     result["spec"] = spec.to_dict()
-    _write_atomic(path / RESULT_FILE, result)
-    # a finished run is never resumed: drop its resume state (the fitness journal is ~60 MB per 8000 generations)
-    for leftover in ("cache.tsv", "checkpoint.json"):
-        (path / "gp" / leftover).unlink(missing_ok=True)
+    write_json(path / RESULT_FILE, result)  # the search dropped its own bulky resume state when it finished
     return result
 
 

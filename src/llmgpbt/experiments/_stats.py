@@ -27,11 +27,18 @@ class Curve:
         return out
 
 
-def mean_curve(curves: Sequence[Curve], points: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(grid, mean, low, high): the mean best fitness over runs and a band (min..max of the middle 50 %)."""
+def mean_curve(curves: Sequence[Curve], points: int = 400,
+               log: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(grid, mean, low, high): the mean best fitness over runs and a band (min..max of the middle 50 %).
+
+    ``log``: grid points evenly spaced on a log scale of episodes (for a log axis).
+    """
     top = max(c.episodes[-1] for c in curves)
     start = min(c.episodes[0] for c in curves)
-    grid = np.linspace(start, top, points)
+    if log:
+        grid = np.unique(np.geomspace(max(start, 1), max(top, start, 1), points))
+    else:
+        grid = np.linspace(start, top, points)
     values = np.vstack([c.best_at(grid) for c in curves])
     with np.errstate(all="ignore"):
         mean = np.nanmean(values, axis=0)
@@ -85,7 +92,8 @@ def mann_whitney(a: Sequence[float], b: Sequence[float]) -> tuple[float, float]:
         return math.nan, math.nan
     from scipy.stats import mannwhitneyu
 
-    if np.ptp(np.concatenate([np.asarray(a, float), np.asarray(b, float)])) == 0:
+    values = np.concatenate([np.asarray(a, float), np.asarray(b, float)])
+    if np.all(values == values[0]):  # (not ptp: a run that never reached a threshold is +inf)
         return float(len(a) * len(b) / 2), 1.0  # all equal: no evidence of a difference
     res = mannwhitneyu(a, b, alternative="two-sided")
     return float(res.statistic), float(res.pvalue)

@@ -5,7 +5,7 @@ Every skill is registered as a Python node that drives a world's leaves (the
 ``OfficeState``).  Two bindings of actions:
 
 * ``"benchmark"`` (default): the node keeps the benchmark's private result
-  (office-world.md section 5): when (re)started it clears the result only if
+  (:class:`llmgpbt.bt.KeptAction`): when (re)started it clears the result only if
   the skill's reset condition holds, and returns a kept SUCCESS/FAILURE
   again without running the skill.  This is what a deployed tree needs to
   behave as it did in evolution.
@@ -24,7 +24,24 @@ from dataclasses import dataclass
 from typing import Any, Callable, Sequence as Seq
 
 from .._errors import ConfigError, LlmgpbtError
-from ..bt import Action, ActionHooks, Condition, Leaves, Node, Status, TickEngine, to_tokens, walk
+from ..bt import (
+    EPISODE_LIMITS,
+    Action,
+    Condition,
+    EpisodeLimits,
+    KeptAction,
+    Leaves,
+    Node,
+    Status,
+    TickEngine,
+    from_tokens,
+    is_condition_name,
+    random_tokens,
+    split_leaves,
+    tick_episode,
+    to_tokens,
+    walk,
+)
 from ._btcpp import as_node, btcpp_id, to_btcpp_xml
 
 __all__ = ["BtcppTree", "EpisodeTrace", "compare_with_engine", "run_engine_episode", "btcpp_available"]
@@ -62,15 +79,14 @@ class BtcppTree:
         self.leaves = leaves
         self.mode = mode
         self._conds: dict[int, Callable[[], bool]] = {}
-        self._acts: dict[int, ActionHooks] = {}
-        self._results: dict[int, Status | None] = {}
+        self._acts: dict[int, KeptAction] = {}
         factory = bt.BehaviorTreeFactory()
         S = bt.NodeStatus
         self._S = S
         names = dict.fromkeys(n.name for n in walk(node) if isinstance(n, (Action, Condition)))
         for name in names:
             nid = btcpp_id(name)
-            if name.endswith("?"):
+            if is_condition_name(name):
                 factory.register_simple_condition(nid, self._condition_cb(name))
             else:
                 start, running, halted = self._action_cbs(name)
@@ -91,45 +107,37 @@ class BtcppTree:
 
         return tick
 
-    def _hooks(self, node, name: str) -> ActionHooks:
-        h = self._acts.get(node.uid())
-        if h is None:
-            h = self._acts[node.uid()] = self.leaves.action(name)
-        return h
+    def _action(self, node, name: str) -> KeptAction:
+        kept = self._acts.get(node.uid())
+        if kept is None:
+            kept = self._acts[node.uid()] = KeptAction(self.leaves.action(name))
+        return kept
 
-    def _execute(self, h: ActionHooks, uid: int):
-        ok = h.execute()
-        h.after()
-        r = Status.SUCCESS if ok else Status.FAILURE
-        self._results[uid] = r
-        return self._S.SUCCESS if ok else self._S.FAILURE
+    def _status(self, s: Status):
+        S = self._S
+        return S.SUCCESS if s == Status.SUCCESS else S.FAILURE if s == Status.FAILURE else S.RUNNING
 
     def _action_cbs(self, name: str):
         S = self._S
         native = self.mode == "native"
 
         def on_start(node):
-            h = self._hooks(node, name)
-            uid = node.uid()
+            kept = self._action(node, name)
             if native:
-                h.start()
+                kept.hooks.start()
                 return S.RUNNING
-            # benchmark protocol: (re)initialised because not RUNNING
-            if h.reset():
-                self._results[uid] = None
-            r = self._results.get(uid)
-            if r is None:
-                h.start()
-                self._results[uid] = Status.RUNNING
-                return S.RUNNING
-            if r == Status.RUNNING:  # halted while running, reset condition false: run now
-                return self._execute(h, uid)
-            return S.SUCCESS if r == Status.SUCCESS else S.FAILURE
+            # BT.CPP calls onStart exactly when the node is ticked while not RUNNING: the kept-result rule
+            return self._status(kept.tick(running=False))
 
         def on_running(node):
-            return self._execute(self._hooks(node, name), node.uid())
+            kept = self._action(node, name)
+            if native:
+                ok = kept.hooks.execute()
+                kept.hooks.after()
+                return S.SUCCESS if ok else S.FAILURE
+            return self._status(kept.tick(running=True))
 
-        def on_halted(node):  # the benchmark keeps the private result of a halted action
+        def on_halted(node):  # the kept result of a halted action stays
             return None
 
         return on_start, on_running, on_halted
@@ -148,30 +156,10 @@ class BtcppTree:
 
 @dataclass(frozen=True)
 class EpisodeTrace:
-    """Root statuses tick by tick and the episode's end (the rules of office-world.md section 6)."""
+    """Root statuses tick by tick until the episode ended (:func:`llmgpbt.bt.tick_episode`), and the final terms."""
 
     statuses: tuple[Status, ...]
     terms: dict[str, float] | None
-
-
-def _episode(tick: Callable[[], Status], max_ticks: int, max_failures: int, success_streak: int) -> list[Status]:
-    out: list[Status] = []
-    failures = streak = 0
-    for _ in range(max_ticks):
-        s = tick()
-        out.append(s)
-        if s == Status.FAILURE:
-            failures += 1
-            streak = 0
-            if failures >= max_failures:
-                break
-        elif s == Status.SUCCESS:
-            streak += 1
-            if streak >= success_streak:
-                break
-        else:
-            streak = 0
-    return out
 
 
 def _terms(leaves: Any) -> dict[str, float] | None:
@@ -180,8 +168,9 @@ def _terms(leaves: Any) -> dict[str, float] | None:
 
 
 def run_engine_episode(tree: "Node | str | Seq[str]", leaves: Leaves, *, engine: str = "llmgpbt",
-                       mode: str = "benchmark", max_ticks: int = 60, max_failures: int = 5,
-                       success_streak: int = 2) -> EpisodeTrace:
+                       mode: str = "benchmark", max_ticks: int = EPISODE_LIMITS.max_ticks,
+                       max_failures: int = EPISODE_LIMITS.max_failures,
+                       success_streak: int = EPISODE_LIMITS.success_streak) -> EpisodeTrace:
     """One episode of ``tree`` on ``leaves`` in ``engine`` ``"llmgpbt"`` (TickEngine), ``"btcpp"`` or ``"pytrees"``."""
     node = as_node(tree)
     if engine == "llmgpbt":
@@ -194,8 +183,8 @@ def run_engine_episode(tree: "Node | str | Seq[str]", leaves: Leaves, *, engine:
         tick = PyTreesRunner(node, leaves).tick
     else:
         raise ConfigError(f"engine must be llmgpbt, btcpp or pytrees, not {engine!r}")
-    statuses = _episode(tick, max_ticks, max_failures, success_streak)
-    return EpisodeTrace(tuple(statuses), _terms(leaves))
+    statuses = tick_episode(tick, EpisodeLimits(max_ticks, max_failures, success_streak))
+    return EpisodeTrace(statuses, _terms(leaves))
 
 
 @dataclass(frozen=True)
@@ -222,25 +211,13 @@ def compare_with_engine(tree: "Node | str | Seq[str]", make_leaves: Callable[[],
     return Comparison(same, first, ref, other)
 
 
-def random_tree(rng, names: Seq[str], *, max_depth: int = 4, max_children: int = 4, parallel: bool = True) -> Node:
-    """A random tree over ``names`` (for differential tests); ``rng`` is a ``random.Random`` or numpy Generator."""
-    from ..bt import Fallback, Parallel, Sequence
+def random_tree(rng, names: Seq[str], *, nodes: tuple[int, int] = (1, 12), parallel: bool = True) -> Node:
+    """A random tree over ``names`` for differential tests (the core's maker, :func:`llmgpbt.bt.random_tokens`).
 
-    def pick(seq):
-        return seq[int(rng.integers(len(seq))) if hasattr(rng, "integers") else rng.randrange(len(seq))]
-
-    def rnd() -> float:
-        return float(rng.random())
-
-    def build(d: int) -> Node:
-        if d >= max_depth or (d > 0 and rnd() < 0.45):
-            n = pick(list(names))
-            return Condition(n) if n.endswith("?") else Action(n)
-        k = 1 + int(rnd() * max_children)
-        kids = tuple(build(d + 1) for _ in range(k))
-        r = rnd()
-        if parallel and r < 0.2:
-            return Parallel(1 + int(rnd() * k), kids)
-        return Sequence(kids) if r < 0.6 else Fallback(kids)
-
-    return build(0)
+    Its size is drawn in ``nodes`` (inclusive); with ``parallel`` some
+    sequences become Parallels.  ``rng`` is a ``random.Random`` or a numpy
+    ``Generator``.
+    """
+    lo, hi = nodes
+    n = lo + int(float(rng.random()) * (hi - lo + 1))
+    return from_tokens(random_tokens(n, split_leaves(names), rng, p_parallel=0.3 if parallel else 0.0))

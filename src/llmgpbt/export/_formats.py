@@ -6,9 +6,12 @@ import json
 from typing import Any, Sequence as Seq
 
 from .._errors import ConfigError
-from ..bt import Action, Condition, Fallback, Node, Parallel, Sequence
+from ..bt import MAX_DEPTH, MAX_TEXT_CHARS, Action, Condition, Fallback, Node, Parallel, Sequence, is_condition_name
 
-__all__ = ["to_json_dict", "from_json_dict", "to_json", "from_json", "to_dot"]
+__all__ = ["to_json_dict", "from_json_dict", "to_json", "from_json", "to_dot", "MAX_JSON_CHARS"]
+
+#: characters of a tree's JSON text (JSON spells a tree about four times longer than the compact form)
+MAX_JSON_CHARS = 4 * MAX_TEXT_CHARS
 
 
 def to_json_dict(tree: "Node | str | Seq[str]") -> dict[str, Any]:
@@ -29,7 +32,10 @@ def to_json_dict(tree: "Node | str | Seq[str]") -> dict[str, Any]:
     return d(as_node(tree))
 
 
-def from_json_dict(data: Any, _path: str = "$") -> Node:
+def from_json_dict(data: Any, _path: str = "$", _depth: int = 1) -> Node:
+    """A tree from its JSON object (:func:`to_json_dict`); errors name the JSON path."""
+    if _depth > MAX_DEPTH:
+        raise ConfigError(f"{_path[:60]}...: the tree is nested deeper than the limit of {MAX_DEPTH} levels")
     if not isinstance(data, dict) or "type" not in data:
         raise ConfigError(f"{_path}: expected an object with a 'type'")
     t = data["type"]
@@ -37,7 +43,7 @@ def from_json_dict(data: Any, _path: str = "$") -> Node:
         name = data.get("name")
         if not isinstance(name, str) or not name:
             raise ConfigError(f"{_path}: a {t} needs a 'name'")
-        if (t == "condition") != name.endswith("?"):
+        if (t == "condition") != is_condition_name(name):
             raise ConfigError(f"{_path}: {name!r}: condition names end with '?' and action names do not")
         return Condition(name) if t == "condition" else Action(name)
     if t not in ("sequence", "fallback", "parallel"):
@@ -45,7 +51,7 @@ def from_json_dict(data: Any, _path: str = "$") -> Node:
     kids = data.get("children")
     if not isinstance(kids, list) or not kids:
         raise ConfigError(f"{_path}: a {t} needs a non-empty 'children' list")
-    children = tuple(from_json_dict(c, f"{_path}.children[{i}]") for i, c in enumerate(kids))
+    children = tuple(from_json_dict(c, f"{_path}.children[{i}]", _depth + 1) for i, c in enumerate(kids))
     if t == "sequence":
         return Sequence(children)
     if t == "fallback":
@@ -61,10 +67,15 @@ def to_json(tree: "Node | str | Seq[str]", indent: int | None = 2) -> str:
 
 
 def from_json(text: str) -> Node:
+    """A tree from JSON text (:func:`to_json`); at most ``MAX_JSON_CHARS`` characters, ``MAX_DEPTH`` levels."""
+    if len(text) > MAX_JSON_CHARS:
+        raise ConfigError(f"tree JSON has {len(text)} characters: the limit is {MAX_JSON_CHARS}")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ConfigError(f"tree JSON: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"tree JSON is nested deeper than the limit of {MAX_DEPTH} levels") from None
     return from_json_dict(data)
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 from typing import Sequence as Seq
 
 from .._errors import ConfigError
-from ..bt import Action, ActionHooks, Condition, Fallback, Leaves, Node, Sequence, Status
+from ..bt import Action, Condition, Fallback, KeptAction, Leaves, Node, Sequence, Status
 
 __all__ = ["LeafAction", "LeafCondition", "ThresholdParallel", "to_pytrees", "to_pytrees_source", "PyTreesRunner"]
 
@@ -45,28 +45,21 @@ class LeafCondition(_pt.behaviour.Behaviour):
         return _S.SUCCESS if self._check() else _S.FAILURE
 
 
+_TO_PYTREES = {Status.SUCCESS: _S.SUCCESS, Status.FAILURE: _S.FAILURE, Status.RUNNING: _S.RUNNING}
+
+
 class LeafAction(_pt.behaviour.Behaviour):
-    """An action skill with the benchmark's two-tick protocol and kept result."""
+    """An action skill with the benchmark's two-tick protocol and kept result (:class:`llmgpbt.bt.KeptAction`)."""
 
     def __init__(self, name: str, leaves: Leaves) -> None:
         super().__init__(name=name)
-        self._hooks: ActionHooks = leaves.action(name)
-        self._result = None  # None, RUNNING, SUCCESS, FAILURE
+        self._kept = KeptAction(leaves.action(name))
 
-    def initialise(self) -> None:
-        if self._hooks.reset():
-            self._result = None
+    def initialise(self) -> None:  # py_trees calls it exactly when the behaviour is ticked while not RUNNING
+        self._kept.restart()
 
     def update(self):
-        r = self._result
-        if r is None:
-            self._hooks.start()
-            r = _S.RUNNING
-        elif r == _S.RUNNING:
-            r = _S.SUCCESS if self._hooks.execute() else _S.FAILURE
-            self._hooks.after()
-        self._result = r
-        return r
+        return _TO_PYTREES[self._kept.step()]
 
 
 class ThresholdParallel(_pt.composites.Composite):
@@ -121,12 +114,24 @@ def to_pytrees(tree: "Node | str | Seq[str]", leaves: Leaves):
     return build(as_node(tree))
 
 
+#: deepest tree written as py_trees source: each level nests two brackets, and Python's parser allows 200
+MAX_SOURCE_DEPTH = 90
+
+
 def to_pytrees_source(tree: "Node | str | Seq[str]") -> str:
-    """Python source defining ``create_tree(leaves)`` that builds the tree with py_trees."""
+    """Python source defining ``create_tree(leaves)`` that builds the tree with py_trees.
+
+    The source nests one call per level, so trees deeper than
+    :data:`MAX_SOURCE_DEPTH` are refused with a :class:`ConfigError`.
+    """
     from ._btcpp import as_node
-    from ..bt import to_compact
+    from ..bt import depth, to_compact
 
     node = as_node(tree)
+    levels = depth(node)
+    if levels > MAX_SOURCE_DEPTH:
+        raise ConfigError(f"the tree has {levels} levels: py_trees source nests one call per level and Python "
+                          f"reads at most {MAX_SOURCE_DEPTH} here; export it as btcpp or json instead")
     lines: list[str] = []
 
     def emit(n: Node, ind: int) -> None:

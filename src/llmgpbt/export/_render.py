@@ -1,4 +1,4 @@
-"""Pictures: a tree (SVG by hand, PNG with matplotlib) and a world's top view (PNG).
+"""Pictures: a tree (SVG by hand, PNG with matplotlib); a world's top view is drawn by the world.
 
 Node shapes as in the behaviour-tree literature: a box with ``→`` for a
 sequence, ``?`` for a fallback, ``⇉z`` for a parallel, an ellipse for a
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence as Seq
 from xml.sax.saxutils import escape
 
+from .._errors import ConfigError
 from ..bt import Action, Condition, Fallback, Node, Sequence
 
 __all__ = ["render_tree_svg", "render_tree_png", "render_world_png", "tree_layout"]
@@ -165,71 +166,13 @@ def render_tree_png(tree: "Node | str | Seq[str]", dpi: int = 100) -> bytes:
 
 # -- worlds ----------------------------------------------------------------------
 
-def _office_top_view(world: Any) -> bytes:
-    from matplotlib.patches import Rectangle
-
-    from ..world.office._geometry import CUBE_GOAL, CUBE_SPAWNS, PICK_POSES, PLACE_POSE, RANDOM_POSES, SPAWN
-
-    plt = _plt()
-    scenario = getattr(world, "scenario", 1)
-    cubes = CUBE_SPAWNS[:1] if scenario == 1 else CUBE_SPAWNS
-    fig, ax = plt.subplots(figsize=(6, 8), dpi=100)
-    tables = list(CUBE_SPAWNS) + [CUBE_GOAL]
-    for k, (x, y, _z) in enumerate(tables):
-        ax.add_patch(Rectangle((x - 0.4, y - 0.4), 0.8, 0.8, facecolor="#c8a97e", edgecolor="#6b4f2a"))
-        ax.text(x, y + 0.55, "place table" if k == 3 else f"pick table {k}", ha="center", fontsize=8)
-    for k, (x, y) in enumerate(PICK_POSES):
-        ax.plot(x, y, "rx", ms=9, mew=2)
-        ax.text(x + 0.25, y - 0.35, f"pick pose {k}", fontsize=7, color="red")
-    ax.plot(*PLACE_POSE, "rx", ms=9, mew=2)
-    ax.text(PLACE_POSE[0] - 0.2, PLACE_POSE[1] - 0.5, "place pose", fontsize=7, color="red", ha="right")
-    for i, (x, y) in enumerate(RANDOM_POSES):
-        ax.plot(x, y, ".", color="#999")
-        ax.text(x + 0.15, y + 0.15, f"w{i + 1}", fontsize=6, color="#777")
-    ax.plot(*SPAWN, marker="^", color="#1f77b4", ms=12)
-    ax.text(SPAWN[0] + 0.3, SPAWN[1], "robot", fontsize=8, color="#1f77b4")
-    if scenario == 2:
-        ax.text(0.0, 8.3, "the cube is on one of the pick tables (unknown which)", ha="center", fontsize=8)
-        for (x, y, _z) in cubes:
-            ax.plot(x, y, "s", color="#2ca02c", ms=6, alpha=0.45)
-    else:
-        for (x, y, _z) in cubes:
-            ax.plot(x, y, "s", color="#2ca02c", ms=7)
-    ax.plot(CUBE_GOAL[0], CUBE_GOAL[1], "*", color="#d62728", ms=12)
-    ax.set_xlim(-5.5, 5.5)
-    ax.set_ylim(-13, 9)
-    ax.set_aspect("equal")
-    ax.grid(alpha=0.25)
-    ax.set_title(f"office world, scenario {scenario}: top view (m)", fontsize=10)
-    fig.tight_layout()
-    return _figure_png(fig)
-
-
-def _generic_view(world: Any) -> bytes:
-    plt = _plt()
-    cat = world.catalogue
-    fig, ax = plt.subplots(figsize=(6, max(2.5, 0.28 * len(cat) + 1.2)), dpi=100)
-    ax.axis("off")
-    ax.set_title(f"world {getattr(world, 'name', '?')!s}: skills", fontsize=11)
-    for i, s in enumerate(cat):
-        y = 1 - (i + 1) / (len(cat) + 1)
-        ax.text(0.01, y, ("(C) " if s.kind == "condition" else "[A] ") + s.name, fontsize=9, family="monospace",
-                transform=ax.transAxes)
-        ax.text(0.42, y, s.description[:60], fontsize=8, transform=ax.transAxes)
-    return _figure_png(fig)
-
-
 def render_world_png(world: Any) -> bytes:
     """A top-view picture of ``world`` as PNG bytes (the environment image of the LLM prompt).
 
-    A world with ``render_top_view()`` draws itself; the office world is drawn
-    from its geometry; any other world gets a picture listing its skills.
+    Every world draws itself (``World.render_top_view``; the default lists its skills).
     """
-    own = getattr(world, "render_top_view", None)
-    if callable(own):
-        data = own()
-        if isinstance(data, (bytes, bytearray)):
-            return bytes(data)
-    if getattr(world, "name", None) == "office":
-        return _office_top_view(world)
-    return _generic_view(world)
+    data = world.render_top_view()
+    if not isinstance(data, (bytes, bytearray)) or bytes(data[:8]) != b"\x89PNG\r\n\x1a\n":
+        raise ConfigError(f"world {world.name!r}: render_top_view() must return PNG bytes, "
+                          f"not {type(data).__name__}")
+    return bytes(data)

@@ -155,16 +155,19 @@ class Evaluator:
     def score(self, tokens: Sequence[str], seed: int) -> tuple[float, bool]:
         """(fitness, completed) of the episodes seeded by ``seed``: the fast path of the GP and the filter.
 
-        Equal to ``self(tokens, np.random.default_rng(seed))`` for worlds without
-        ``run_seeded``; the office world's episode is seeded directly.
+        One episode is ``world.run_seeded(tokens, seed)`` (by default equal to
+        ``self(tokens, np.random.default_rng(seed))``); several are drawn in turn
+        from ``np.random.default_rng(seed)``.
         """
         n_nodes = len(tokens) - tokens.count(")")
-        seeded = getattr(self.world, "run_seeded", None)
-        rng = None if (seeded is not None and self.episodes == 1) else np.random.default_rng(seed)
+        if self.episodes == 1:
+            result = self.world.run_seeded(tokens, seed)
+            return episode_fitness(result, n_nodes, self.weights), result.completed
+        rng = np.random.default_rng(seed)
         total = 0.0
         completed = True
         for _ in range(self.episodes):
-            result = seeded(tokens, seed) if rng is None else self.world.run_episode(tokens, rng)
+            result = self.world.run_episode(tokens, rng)
             total += episode_fitness(result, n_nodes, self.weights)
             completed = completed and result.completed
         return total / self.episodes, completed

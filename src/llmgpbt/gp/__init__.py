@@ -1,4 +1,4 @@
-"""Genetic programming of behaviour trees (gp.md): operators, the engine, records, parallel maps.
+"""Genetic programming of behaviour trees (docs/specs.md): operators, the engine, records, parallel maps.
 
 The engine knows nothing of worlds or LLMs: it is given trees (token
 tuples), an ``evaluate(tokens, seed) -> float`` and a ``map``.
@@ -27,7 +27,9 @@ from ._operators import (
 from ._options import RunOptions
 from ._parallel import ProcessPoolMap, RayMap, make_map, serial_map
 from ._params import GPParams, fraction_count
-from ._records import RECORD_FIELDS, RunFiles, plot_curve
+from ._records import RECORD_FIELDS, RunFiles
+from ._refine import RefineParams, refine
+from ._state import differences
 
 __all__ = [
     "EvaluationCall",
@@ -37,11 +39,13 @@ __all__ = [
     "ProcessPoolMap",
     "RECORD_FIELDS",
     "RayMap",
+    "RefineParams",
     "RunOptions",
     "RunFiles",
     "cross_subtree",
     "crossover",
     "crossover_points",
+    "differences",
     "evolve",
     "fraction_count",
     "is_valid",
@@ -50,11 +54,11 @@ __all__ = [
     "mutate_add",
     "mutate_change",
     "mutate_delete",
-    "plot_curve",
     "random_leaf",
     "random_node",
     "random_population",
     "random_tree",
+    "refine",
     "repair_closing",
     "select_elite",
     "select_tournament",

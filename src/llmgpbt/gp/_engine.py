@@ -1,9 +1,8 @@
-"""The GP loop of gp.md: world-agnostic, seeded, cached, recorded, resumable."""
+"""The paper's GP loop (docs/specs.md, "One generation"): world-agnostic, seeded, cached, recorded, resumable."""
 
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import random
 import time
@@ -12,8 +11,11 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from .._errors import ConfigError
 from ._operators import NodeSet, Tree, crossover, mutate, random_population, select_elite, select_tournament
+from ._options import RunOptions, as_rng
 from ._params import GPParams
+from ._racing import std
 from ._records import RunFiles
+from ._state import check_fields, check_rng_state, check_trees
 
 __all__ = ["evolve", "GPResult", "tree_seed", "EvaluationCall"]
 
@@ -55,7 +57,7 @@ class EvaluationCall:
 
 @dataclass
 class GPResult:
-    """The outcome of :func:`evolve`."""
+    """The outcome of a search (:func:`evolve`, or any other method)."""
 
     best_tree: Tree
     best_fitness: float
@@ -75,6 +77,8 @@ class GPResult:
     #: episodes behind ``best_fitness`` (a mean over them) and their standard deviation
     best_episodes: int = 1
     best_std: float = 0.0
+    #: where a resumed run continued ("resuming ... at generation G, E episodes"); "" for a fresh run
+    resumed: str = ""
 
     def summary(self) -> dict[str, Any]:
         return {"best_tree": " ".join(self.best_tree), "best_fitness": self.best_fitness,
@@ -84,19 +88,30 @@ class GPResult:
                 "best_std": self.best_std}
 
 
-class _Run:
-    """State of one run; a generation at a time."""
+_MISSING = object()
+_STOPS = ("", "generations", "target", "patience", "budget")
+# the checkpoint fields of the paper's GP and their kinds (see _state.FIELD_CHECKS)
+_STATE_FIELDS = {"method": "text", "generation": "count", "population": "tree list", "fitness": "fitness list",
+                 "rng": "rng", "eval_base": "count", "episodes": "count", "best": "number", "stale": "count",
+                 "stopped": "text", "seconds": "seconds", "cache_size": "count", "initial_fitness": "fitness list",
+                 "episodes_to_best": "count", "checkpoint_every": "count", "spread": "fitness list"}
+
+
+class _Evolution:
+    """State of one run of the paper's GP; a generation at a time."""
 
     def __init__(self, params: GPParams, nodes: NodeSet | None, call: EvaluationCall, map_fn: MapFn,
-                 files: RunFiles | None, checkpoint_every: int, progress: Callable[[dict], None] | None) -> None:
+                 run: RunOptions, rng: random.Random) -> None:
         self.p = params
         self.nodes = nodes
         self.call = call
         self.map = map_fn
-        self.files = files
-        self.checkpoint_every = checkpoint_every
-        self.progress = progress
-        self.cache: dict[Tree, float] = {}
+        self.run = run
+        self.rng = rng
+        self.files: RunFiles | None = None
+        self.checkpoint_every = run.checkpoint_every
+        # tree -> fitness; None: simulated before a resume, value recomputed (not counted) when needed
+        self.cache: dict[Tree, float | None] = {}
         self.episodes = 0
         self.records: list[dict] = []
         self.population: list[Tree] = []
@@ -106,46 +121,58 @@ class _Run:
         self.best = -math.inf
         self.stale = 0
         self.stopped = ""
+        self.episodes_to_best = 0
+        # the standard deviation of a tree's episodes (episodes_per_tree > 1 only)
+        self.spread: dict[Tree, float] = {}
+        self.distinct_saved: int | None = None
+        self.resumed = ""
         self.elapsed_before = 0.0
         self.t0 = time.perf_counter()
-        self.rng = random.Random()
         self.eval_base = 0
         self.probabilities = (params.p_change, params.p_add, params.p_delete)
-        self.patience_if: Callable[[Tree], bool] | None = None
         self._patience_memo: dict[Tree, bool] = {}
 
     # ---------------------------------------------------------- evaluation
-    def evaluate(self, trees: Iterable[Tree]) -> None:
-        """Simulate every tree not yet in the cache (once per distinct tree, K episodes each)."""
+    def _unevaluated(self, trees: Iterable[Tree]) -> tuple[list[Tree], list[Tree]]:
+        """Distinct trees never evaluated, and trees whose value must be recomputed."""
         cache = self.cache
         new: list[Tree] = []
+        redo: list[Tree] = []
         seen: set = set()
         for t in trees:
-            if t not in cache and t not in seen:
+            value = cache.get(t, _MISSING)
+            if (value is _MISSING or value is None) and t not in seen:
                 seen.add(t)
-                new.append(t)
-        if not new:
+                (new if value is _MISSING else redo).append(t)
+        return new, redo
+
+    def evaluate(self, trees: Iterable[Tree]) -> None:
+        """Simulate every tree not yet in the cache (once per distinct tree, K episodes each)."""
+        new, redo = self._unevaluated(trees)
+        todo = new + redo
+        if not todo:
             return
         k = self.p.episodes_per_tree
         base = self.eval_base
-        jobs = [(t, tree_seed(base, t, e)) for t in new for e in range(k)]
+        jobs = [(t, tree_seed(base, t, e)) for t in todo for e in range(k)]
         results = list(self.map(self.call, jobs))
         if len(results) != len(jobs):
             raise ConfigError(f"the map returned {len(results)} results for {len(jobs)} evaluations")
         if k == 1:
-            fresh = list(zip(new, map(float, results)))
+            fresh = list(zip(todo, map(float, results)))
         else:
-            fresh = [(t, math.fsum(results[i * k:(i + 1) * k]) / k) for i, t in enumerate(new)]
+            fresh = [(t, math.fsum(results[i * k:(i + 1) * k]) / k) for i, t in enumerate(todo)]
+            self.spread.update((t, std(results[i * k:(i + 1) * k])) for i, t in enumerate(todo))
+        cache = self.cache
         for t, f in fresh:
-            if math.isnan(f):
-                f = -math.inf
-            cache[t] = f
-        self.episodes += len(jobs)
-        if self.files is not None:
-            self.files.journal(fresh)
+            cache[t] = -math.inf if math.isnan(f) else f
+        self.episodes += len(new) * k  # recomputed values were counted when first simulated
+        if self.files is not None and new:
+            # the value need not be stored: it is a pure function of the run's seed and the tree
+            self.files.journal((t, None) for t in new)
 
     # ---------------------------------------------------------- one generation
-    def step(self) -> None:
+    def _offspring(self) -> list[Tree]:
         p, rng, nodes = self.p, self.rng, self.nodes
         pop, fit = self.population, self.fitness
         n = len(pop)
@@ -177,7 +204,22 @@ class _Run:
                 child = mutate(parent, nodes, rng, probs, reject, attempts)
                 if child is not None:
                     m_off.append(child)
-        offspring = x_off + m_off
+        return x_off + m_off
+
+    def _over_budget(self, trees: Sequence[Tree]) -> bool:
+        budget = self.run.budget
+        if budget is None:
+            return False
+        return self.episodes + len(self._unevaluated(trees)[0]) * self.p.episodes_per_tree > budget
+
+    def step(self) -> bool:
+        """One generation; False (and ``stopped == "budget"``) when its evaluations would exceed the budget."""
+        p, rng = self.p, self.rng
+        pop, fit = self.population, self.fitness
+        offspring = self._offspring()
+        if self._over_budget(offspring):
+            self.stopped = "budget"
+            return False
         # 3. evaluate
         self.evaluate(offspring)
         cache = self.cache
@@ -188,11 +230,61 @@ class _Run:
         elites = select_elite(cfit, n_elite)
         chosen = set(elites)
         rest = [i for i in range(len(cand)) if i not in chosen]
-        winners = select_tournament([cfit[i] for i in rest], n - n_elite, rng)
+        winners = select_tournament([cfit[i] for i in rest], len(pop) - n_elite, rng)
         order = elites + [rest[w] for w in winners]
         self.population = [cand[i] for i in order]
         self.fitness = [cfit[i] for i in order]
         self.generation += 1
+        return True
+
+    # ---------------------------------------------------------- the run
+    def begin(self, trees: list[Tree], evaluated: Mapping[Sequence[str], float] | None) -> None:
+        """A fresh run: the initial population completed, evaluated and recorded (generation 0)."""
+        p = self.p
+        self.eval_base = self.rng.getrandbits(64)
+        if len(trees) < p.population:
+            trees = trees + random_population(p.population - len(trees), p.initial_nodes, self.nodes, self.rng,
+                                              exclude=trees)
+        self.population = trees
+        if evaluated:
+            known = [(tuple(t), float(f)) for t, f in evaluated.items()]
+            self.cache.update(known)
+            if self.files is not None:
+                self.files.journal(known)
+        if self._over_budget(trees):
+            need = len(self._unevaluated(trees)[0]) * p.episodes_per_tree
+            raise ConfigError(f"budget {self.run.budget} episodes is less than the {need} the initial "
+                              f"population needs")
+        self.evaluate(trees)
+        self.fitness = [self.cache[t] for t in trees]  # type: ignore[misc]
+        self.initial_fitness = list(self.fitness)
+        self.generation = 0
+        self.record()
+        self.stopped = self.should_stop()
+        if self.checkpoint_every:
+            self.checkpoint()
+
+    def loop(self) -> None:
+        every = self.checkpoint_every
+        while not self.stopped:
+            if not self.step():
+                break
+            self.record()
+            self.stopped = self.should_stop()
+            if every and self.generation % every == 0 and not self.stopped:
+                self.checkpoint()
+
+    def conclude(self, seed: int | None) -> GPResult:
+        """The result; with a folder, the final files and a final checkpoint (the journal then dropped)."""
+        result = self.result()
+        if self.files is not None:
+            summary = result.summary()
+            if seed is not None:
+                summary["seed"] = seed
+            self.files.finish(result.population, result.fitness, summary, result.records, self.run.title)
+            if self.checkpoint_every:
+                self.files.checkpoint(self.state(), final=True)
+        return result
 
     # ---------------------------------------------------------- bookkeeping
     def seconds(self) -> float:
@@ -208,21 +300,22 @@ class _Run:
         if fit[b] > self.best:
             self.best = fit[b]
             self.stale = 0
+            self.episodes_to_best = self.episodes  # the new best tree was evaluated in this generation
         else:
             self.stale += 1
         if self.files is not None:
             self.files.record(rec)
-        if self.progress is not None:
-            self.progress(rec)
+        if self.run.progress is not None:
+            self.run.progress(rec)
         return rec
 
     def _patience_ok(self) -> bool:
-        if self.patience_if is None:
+        if self.run.patience_if is None:
             return True
         fit = self.fitness
         best = self.population[max(range(len(fit)), key=fit.__getitem__)]
         if best not in self._patience_memo:
-            self._patience_memo[best] = bool(self.patience_if(best))
+            self._patience_memo[best] = bool(self.run.patience_if(best))
         return self._patience_memo[best]
 
     def should_stop(self) -> str:
@@ -233,94 +326,105 @@ class _Run:
             return "patience"
         if self.generation >= p.generations:
             return "generations"
+        if self.run.budget is not None and self.episodes >= self.run.budget:
+            return "budget"
         return ""
 
+    def distinct(self) -> int:
+        return len(self.cache) if self.distinct_saved is None else self.distinct_saved
+
     def state(self) -> dict:
-        return {"params": self.p.to_dict(), "generation": self.generation, "population": self.population,
+        return {"method": "paper", "generation": self.generation, "population": self.population,
                 "fitness": self.fitness, "rng": self.rng.getstate(), "eval_base": self.eval_base,
                 "episodes": self.episodes, "best": self.best, "stale": self.stale, "stopped": self.stopped,
-                "seconds": self.seconds(), "cache_size": len(self.cache), "initial_fitness": self.initial_fitness,
-                "cache": None if (self.files is not None and self.files.journal_enabled) else self.cache}
-
-    def restore(self, state: Mapping[str, Any], records: list[dict], cache: dict) -> None:
-        self.generation = state["generation"]
-        self.population = list(state["population"])
-        self.fitness = list(state["fitness"])
-        self.initial_fitness = list(state.get("initial_fitness", []))
-        self.rng.setstate(state["rng"])
-        self.eval_base = state["eval_base"]
-        self.episodes = state["episodes"]
-        self.best = state["best"]
-        self.stale = state["stale"]
-        self.stopped = state["stopped"]
-        self.elapsed_before = state["seconds"]
-        self.t0 = time.perf_counter()
-        self.records = records
-        self.cache = cache if state["cache"] is None else dict(state["cache"])
-        if len(self.cache) != state["cache_size"]:
-            raise ConfigError(f"cannot resume: the fitness journal holds {len(self.cache)} trees, "
-                              f"the checkpoint expects {state['cache_size']}")
+                "seconds": self.seconds(), "cache_size": self.distinct(), "initial_fitness": self.initial_fitness,
+                "episodes_to_best": self.episodes_to_best, "checkpoint_every": self.checkpoint_every,
+                "spread": [self.spread.get(t, 0.0) for t in self.population]}
 
     def checkpoint(self) -> None:
-        if self.files is not None and self.checkpoint_every:
+        if self.files is not None:
             self.files.checkpoint(self.state())
 
     def result(self) -> GPResult:
         fit = self.fitness
         b = max(range(len(fit)), key=fit.__getitem__)
-        return GPResult(self.population[b], fit[b], self.episodes, self.generation, self.seconds(),
+        best = self.population[b]
+        return GPResult(best, fit[b], self.episodes, self.generation, self.seconds(),
                         list(self.population), list(fit), self.records, self.stopped or "generations",
-                        len(self.cache), list(self.initial_fitness))
+                        self.distinct(), list(self.initial_fitness), method="paper",
+                        episodes_to_best=self.episodes_to_best, best_episodes=self.p.episodes_per_tree,
+                        best_std=self.spread.get(best, 0.0), resumed=self.resumed)
+
+    # ---------------------------------------------------------- resuming
+    def check_state(self, state: dict) -> None:
+        """The checkpoint's own fields: types, lengths, trees valid over the node set (ConfigError otherwise)."""
+        where = f"checkpoint {self.files.dir / RunFiles.CHECKPOINT}" if self.files is not None else "checkpoint"
+        check_fields(state, _STATE_FIELDS, where)
+        n = self.p.population
+        for name in ("population", "fitness", "initial_fitness", "spread"):
+            if len(state[name]) != n:
+                raise ConfigError(f"{where}: field {name!r} holds {len(state[name])} entries, the population is {n}")
+        if state["method"] != "paper" or state["stopped"] not in _STOPS:
+            raise ConfigError(f"{where}: not a checkpoint of the paper's GP (method {state['method']!r}, "
+                              f"stopped {state['stopped']!r})")
+        if state["generation"] > self.p.generations or state["eval_base"] >= 1 << 64:
+            raise ConfigError(f"{where}: field 'generation' or 'eval_base' is out of range")
+        nodes = self.nodes
+        state["population"] = check_trees(state["population"], nodes.is_valid,
+                                          lambda x: x in nodes.known or x in ("s(", "f(", ")"), where, "population")
+        state["rng"] = check_rng_state(state["rng"], where)
+
+    def restore(self, state: Mapping[str, Any], records: list[dict], cache: dict) -> None:
+        self.generation = state["generation"]
+        self.population = list(state["population"])
+        self.fitness = [float(f) for f in state["fitness"]]
+        self.initial_fitness = [float(f) for f in state["initial_fitness"]]
+        self.rng.setstate(state["rng"])
+        self.eval_base = state["eval_base"]
+        self.episodes = state["episodes"]
+        self.best = float(state["best"])
+        self.stale = state["stale"]
+        self.stopped = state["stopped"]
+        self.episodes_to_best = state["episodes_to_best"]
+        if self.p.episodes_per_tree > 1:  # the population's spreads; the others are recomputed with their values
+            self.spread = dict(zip(self.population, (float(x) for x in state["spread"])))
+        self.elapsed_before = float(state["seconds"])
+        self.t0 = time.perf_counter()
+        self.records = records
+        self.cache = cache
+        if self.checkpoint_every == 0:  # resumed without a cadence: keep the run's own
+            self.checkpoint_every = state["checkpoint_every"]
+        where = self.files.dir if self.files is not None else "the run"
+        if self.files is not None and self.files.journal_dropped:
+            if not self.stopped:
+                raise ConfigError(f"cannot resume {where}: the checkpoint has no fitness journal, yet the run "
+                                  f"had not finished")
+            self.distinct_saved = state["cache_size"]
+        elif len(cache) != state["cache_size"]:
+            raise ConfigError(f"cannot resume {where}: the fitness journal holds {len(cache)} trees, "
+                              f"the checkpoint expects {state['cache_size']}")
+        if len(records) != self.generation + 1:
+            raise ConfigError(f"cannot resume {where}: {len(records)} records for generation {self.generation}")
+        self.resumed = (f"the run in {where} had finished at generation {self.generation} ({self.stopped}), "
+                        f"{self.episodes} episodes: nothing to resume" if self.stopped else
+                        f"resuming {where} at generation {self.generation}, {self.episodes} episodes")
+        if self.run.log is not None:
+            self.run.log(self.resumed)
 
 
-def _as_rng(rng: "random.Random | int | None") -> tuple[random.Random, int | None]:
-    if isinstance(rng, random.Random):
-        return rng, None
-    if isinstance(rng, int) and not isinstance(rng, bool):
-        return random.Random(rng), rng
-    raise ConfigError(f"evolve needs rng: a random.Random or an int seed, not {rng!r}")
-
-
-def evolve(initial: Sequence[Sequence[str]] | None, evaluate: Callable[..., float], *,
-           params: GPParams | None = None, rng: "random.Random | int | None" = None, nodes: NodeSet | None = None,
-           map: MapFn | None = None, out: "str | None" = None, checkpoint_every: int = 0, resume: bool = False,
-           seeded: bool = True, progress: Callable[[dict], None] | None = None,
-           settings: Mapping[str, Any] | None = None, title: str = "",
-           evaluated: Mapping[Sequence[str], float] | None = None,
-           patience_if: Callable[[Tree], bool] | None = None) -> GPResult:
-    """Run the GP of gp.md.
-
-    ``initial``: the initial trees (token tuples); ``None`` or fewer than the
-    population are completed with distinct random trees of
-    ``params.initial_nodes`` nodes over ``nodes``.  ``evaluate(tokens, seed)``
-    returns a fitness (higher is better) from one episode seeded with
-    ``seed`` (``seeded=False``: ``evaluate(tokens)``); it is called through
-    ``map(call, jobs)`` (default: the built-in ``map``) and must be a pure
-    function of its arguments for the run to be reproducible.  ``rng`` (a
-    ``random.Random`` or an int seed) is the only source of randomness.
-
-    With ``out`` the records are written there as the run goes; with
-    ``checkpoint_every=N`` a checkpoint every N generations, and
-    ``resume=True`` continues from the last one to exactly the result of an
-    uninterrupted run.  ``settings`` (JSON-able) are stored with the run and
-    must match on resume.  ``evaluated`` holds fitness values the caller
-    already simulated (e.g. the LLM filter's): they fill the cache and are
-    not simulated, nor counted as episodes, again.  ``patience_if(best_tree)``
-    (deterministic) must also hold for the patience stop, e.g. "the best
-    tree completes the task", so a run is not cut short while still stuck.
-    """
+def _check_call(params: GPParams | None, evaluate: Any, run: Any) -> GPParams:
     params = params if params is not None else GPParams()
     if not isinstance(params, GPParams):
         raise ConfigError(f"params must be a GPParams, not {type(params).__name__}")
     if not callable(evaluate):
         raise ConfigError("evaluate must be callable")
-    if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 0:
-        raise ConfigError(f"checkpoint_every must be a whole number >= 0, not {checkpoint_every!r}")
-    if checkpoint_every and out is None:
-        raise ConfigError("checkpointing needs an output directory (out)")
-    if resume and out is None:
-        raise ConfigError("resume needs the output directory of the run (out)")
-    rng_obj, seed = _as_rng(rng)
+    if not isinstance(run, RunOptions):
+        raise ConfigError(f"run must be a RunOptions, not {type(run).__name__}")
+    run.check()
+    return params
+
+
+def _initial_trees(initial: Sequence[Sequence[str]] | None, params: GPParams, nodes: NodeSet | None) -> list[Tree]:
     trees = [tuple(t) for t in (initial or ())]
     if len(trees) > params.population:
         raise ConfigError(f"{len(trees)} initial trees for a population of {params.population}")
@@ -329,65 +433,52 @@ def evolve(initial: Sequence[Sequence[str]] | None, evaluate: Callable[..., floa
     for i, t in enumerate(trees):
         if not t or not all(isinstance(x, str) for x in t):
             raise ConfigError(f"initial tree {i + 1} is not a non-empty sequence of strings")
-    if nodes is not None:
-        bad = [i + 1 for i, t in enumerate(trees) if not nodes.is_valid(t)]
-        if bad:
-            raise ConfigError(f"initial tree(s) {', '.join(str(b) for b in bad[:10])} are not valid trees over the node set")
-    elif trees:
+    if nodes is None:
         raise ConfigError("the GP operators need a node set (nodes)")
-    run_settings = {"params": params.to_dict(), "seed": seed, "initial": [" ".join(t) for t in trees],
-                    **({"settings": dict(settings)} if settings else {})}
-    files = RunFiles(out, journal=bool(checkpoint_every)) if out is not None else None
-    run = _Run(params, nodes, EvaluationCall(evaluate, seeded), map if map is not None else _builtin_map,
-               files, checkpoint_every, progress)
-    run.rng = rng_obj
-    run.patience_if = patience_if
+    bad = [i + 1 for i, t in enumerate(trees) if not nodes.is_valid(t)]
+    if bad:
+        raise ConfigError(f"initial tree(s) {', '.join(str(b) for b in bad[:10])} are not valid trees over the node set")
+    return trees
+
+
+def evolve(initial: Sequence[Sequence[str]] | None, evaluate: Callable[..., float], *,
+           params: GPParams | None = None, rng: "random.Random | int | None" = None, nodes: NodeSet | None = None,
+           map: MapFn | None = None, run: RunOptions = RunOptions()) -> GPResult:
+    """Run the paper's GP (docs/specs.md); how it is run (folder, checkpoints, resume, budget...) is ``run``.
+
+    ``initial``: the initial trees (token tuples); ``None`` or fewer than the
+    population are completed with distinct random trees of
+    ``params.initial_nodes`` nodes over ``nodes``.  ``evaluate(tokens, seed)``
+    returns a fitness (higher is better) from one episode seeded with
+    ``seed`` (``run.seeded=False``: ``evaluate(tokens)``); it is called
+    through ``map(call, jobs)`` (default: the built-in ``map``) and must be a
+    pure function of its arguments for the run to be reproducible (a resumed
+    run recomputes, uncounted, the values it did not store).  ``rng`` (a
+    ``random.Random`` or an int seed) is the only source of randomness.
+
+    ``run.budget``: the run never spends more episodes: a generation whose
+    new trees would exceed it is not evaluated and the run stops with
+    ``stopped == "budget"``.  See :class:`RunOptions` for the rest.
+    """
+    params = _check_call(params, evaluate, run)
+    rng_obj, seed = as_rng(rng, "evolve")
+    trees = _initial_trees(initial, params, nodes)
+    evo = _Evolution(params, nodes, EvaluationCall(evaluate, run.seeded), map if map is not None else _builtin_map,
+                     run, rng_obj)
+    settings = {"params": params.to_dict(), "seed": seed, "initial": [" ".join(t) for t in trees],
+                **({"settings": dict(run.settings)} if run.settings else {}),
+                **({"budget": run.budget} if run.budget is not None else {})}
+    files = None
+    if run.out is not None:
+        files = evo.files = RunFiles(run.out, journal=bool(run.checkpoint_every) or run.resume, force=run.force)
     try:
-        resumed = False
-        if resume and files.has_checkpoint():
-            saved = files.read_settings()
-            run_settings = json.loads(json.dumps(run_settings))
-            if saved is not None and saved != run_settings:
-                diff = sorted(k for k in set(saved) | set(run_settings) if saved.get(k) != run_settings.get(k))
-                raise ConfigError(f"cannot resume {out}: the run was started with other settings ({', '.join(diff)})")
-            state = files.load_checkpoint()
-            records, cache = files.reopen(state["offsets"])
-            run.restore(state, records, cache)
-            resumed = True
-        if not resumed:
-            if files is not None:
-                files.start(run_settings)
-            run.eval_base = run.rng.getrandbits(64)
-            if len(trees) < params.population:
-                trees += random_population(params.population - len(trees), params.initial_nodes, nodes, run.rng,
-                                           exclude=trees)
-            run.population = trees
-            if evaluated:
-                known = [(tuple(t), float(f)) for t, f in evaluated.items()]
-                run.cache.update(known)
-                if files is not None:
-                    files.journal(known)
-            run.evaluate(trees)
-            run.fitness = [run.cache[t] for t in trees]
-            run.initial_fitness = list(run.fitness)
-            run.generation = 0
-            run.record()
-            run.stopped = run.should_stop()
-            if checkpoint_every:
-                run.checkpoint()
-        while not run.stopped:
-            run.step()
-            run.record()
-            run.stopped = run.should_stop()
-            if checkpoint_every and (run.generation % checkpoint_every == 0 or run.stopped):
-                run.checkpoint()
-        result = run.result()
-        if files is not None:
-            summary = result.summary()
-            if seed is not None:
-                summary["seed"] = seed
-            files.finish(result.population, result.fitness, summary, result.records, title)
-        return result
+        opened = files.open_run(settings, run.resume, evo.check_state) if files is not None else None
+        if opened is None:
+            evo.begin(trees, run.evaluated)
+        else:
+            evo.restore(*opened)
+        evo.loop()
+        return evo.conclude(seed)
     finally:
         if files is not None:
             files.close()

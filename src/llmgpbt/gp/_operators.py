@@ -1,4 +1,4 @@
-"""GP operators on trees in token form (tuples of str), after gp.md.
+"""GP operators on trees in token form (tuples of str); their rules: docs/specs.md, "Genetic programming".
 
 Every operator returns new tuples and never changes its inputs; all
 randomness comes from the ``rng`` argument (a :class:`random.Random`).
@@ -12,16 +12,26 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass, field
-from typing import Collection, Iterable, Sequence
+from typing import Collection, Sequence
 
-from ..bt import is_valid_tokens
+from ..bt import (
+    CLOSE,
+    FALLBACK,
+    SEQUENCE,
+    is_condition_name,
+    is_valid_tokens,
+    random_leaf,
+    random_node,
+    random_tokens,
+    repair_closing,
+)
 
 #: the GP's validity check of offspring is the core's fast check
 is_valid = is_valid_tokens
 
 __all__ = [
     "NodeSet",
-    "Tree",
+    "TokenTree",
     "is_valid",
     "random_node",
     "random_leaf",
@@ -40,12 +50,9 @@ __all__ = [
     "select_elite",
 ]
 
-Tree = tuple  # tuple[str, ...]
-SEQ = "s("
-FAL = "f("
-CLOSE = ")"
-_CONTROL_OR_CLOSE = (SEQ, FAL, CLOSE)
-_CONTROLS = (SEQ, FAL)
+#: a tree in token form, ``tuple[str, ...]``
+TokenTree = tuple
+Tree = TokenTree  # the former name, still used by the engine module
 
 
 @dataclass(frozen=True)
@@ -66,10 +73,10 @@ class NodeSet:
         for name in self.actions + self.conditions:
             if not isinstance(name, str) or not name or name.endswith("(") or name == CLOSE or " " in name:
                 raise ConfigError(f"bad node name {name!r}")
-        bad = [c for c in self.conditions if not c.endswith("?")]
+        bad = [c for c in self.conditions if not is_condition_name(c)]
         if bad:
             raise ConfigError(f"condition names must end with '?': {', '.join(bad)}")
-        bad = [a for a in self.actions if a.endswith("?")]
+        bad = [a for a in self.actions if is_condition_name(a)]
         if bad:
             raise ConfigError(f"action names must not end with '?': {', '.join(bad)}")
         object.__setattr__(self, "known", frozenset(self.actions + self.conditions))
@@ -87,110 +94,38 @@ def _is_control(token: str) -> bool:
     return token[-1] == "("
 
 
-# ---------------------------------------------------------------- random nodes
+# ---------------------------------------------------------------- random trees
+# random_leaf, random_node and repair_closing are the core's (one random-tree maker)
 
 
-def random_leaf(nodes: NodeSet, rng: random.Random) -> str:
-    """A condition with probability 0.3 (if there are any), else an action."""
-    if nodes.conditions and rng.random() < 0.3:
-        return nodes.conditions[int(rng.random() * len(nodes.conditions))]
-    return nodes.actions[int(rng.random() * len(nodes.actions))]
-
-
-def random_node(nodes: NodeSet, rng: random.Random, close: bool = True) -> str:
-    """gp.md's node draw: 1/2 a control-or-close token (equally likely), else a leaf.
-
-    ``close=False`` leaves ``)`` out of the control draw (``s(`` / ``f(`` then 1/2 each).
-    """
-    if rng.random() < 0.5:
-        if close:
-            return _CONTROL_OR_CLOSE[int(rng.random() * 3)]
-        return _CONTROLS[int(rng.random() * 2)]
-    return random_leaf(nodes, rng)
-
-
-def repair_closing(tree: Iterable[str]) -> Tree:
-    """The closing repair of gp.md.
-
-    If the tree starts with a control node and does not end with ``)``, one
-    is appended; then missing ``)`` are appended at the end, or surplus ``)``
-    removed scanning backwards from the second-to-last token.
-    """
-    t = list(tree)
-    if not t:
-        return ()
-    if _is_control(t[0]) and t[-1] != CLOSE:
-        t.append(CLOSE)
-    closes = t.count(CLOSE)
-    opens = t.count(SEQ) + t.count(FAL)  # GP trees have no other control nodes
-    if closes < opens:
-        t.extend([CLOSE] * (opens - closes))
-    elif closes > opens:
-        surplus = closes - opens
-        i = len(t) - 2
-        while surplus and i >= 0:
-            if t[i] == CLOSE:
-                del t[i]
-                surplus -= 1
-            i -= 1
-    return tuple(t)
-
-
-def _random_tree_once(n: int, nodes: NodeSet, rng: random.Random) -> Tree:
-    t = [_CONTROLS[int(rng.random() * 2)]]
-    depth = 1
-    count = 1
-    while count < n:
-        node = random_node(nodes, rng)
-        if node == CLOSE:
-            # repair: a `)` may not follow a control node, nor close the root early
-            if _is_control(t[-1]) or depth == 1:
-                continue
-            t.append(CLOSE)
-            depth -= 1
-            continue
-        if count == n - 1 and (_is_control(node) or node.endswith("?")):
-            node = nodes.actions[int(rng.random() * len(nodes.actions))]  # end with an action
-        t.append(node)
-        count += 1
-        if _is_control(node):
-            depth += 1
-    return repair_closing(t)
-
-
-def random_tree(n: int, nodes: NodeSet, rng: random.Random, attempts: int = 10_000) -> Tree:
-    """A valid random tree of ``n`` nodes (``)`` not counted), redrawn until valid.
-
-    A control root followed by random nodes (gp.md); a ``)`` is never drawn
-    right after a control node or so as to close the root early, and the last
-    node is an action; closed with :func:`repair_closing`.
-    """
-    if n == 1:
-        return (nodes.actions[int(rng.random() * len(nodes.actions))],)
-    for _ in range(attempts):
-        tree = _random_tree_once(n, nodes, rng)
-        if is_valid_tokens(tree, nodes.known):
-            return tree
-    raise RuntimeError(f"no valid random tree of {n} nodes after {attempts} draws")  # pragma: no cover
+def random_tree(n: int, nodes: NodeSet, rng: random.Random, attempts: int = 10_000) -> TokenTree:
+    """A valid random tree of ``n`` nodes (``)`` not counted), redrawn until valid (:func:`llmgpbt.bt.random_tokens`)."""
+    return random_tokens(n, nodes, rng, attempts=attempts)
 
 
 def random_population(count: int, n: int, nodes: NodeSet, rng: random.Random,
-                      exclude: Collection[Tree] = (), attempts: int = 100_000) -> list[Tree]:
+                      exclude: Collection[TokenTree] = (), attempts: int = 100_000) -> list[TokenTree]:
     """``count`` distinct random trees of ``n`` nodes, none in ``exclude``."""
     from .._errors import ConfigError
 
     seen = set(exclude)
-    out: list[Tree] = []
+    out: list[TokenTree] = []
     for _ in range(attempts):
         if len(out) == count:
             return out
-        tree = random_tree(n, nodes, rng)
+        try:
+            tree = random_tree(n, nodes, rng)
+        except ConfigError:
+            raise ConfigError(f"could not draw a valid random tree of {n} nodes from {len(nodes.known)} skills: "
+                              "lower the tree size (--initial-nodes)") from None
         if tree not in seen:
             seen.add(tree)
             out.append(tree)
     if len(out) == count:
         return out
-    raise ConfigError(f"could not draw {count} distinct random trees of {n} nodes from this node set")
+    raise ConfigError(
+        f"could not draw {count} distinct random trees of {n} nodes from {len(nodes.known)} skills: "
+        "lower the population (--population) or raise the tree size (--initial-nodes)")
 
 
 # ---------------------------------------------------------------- structure helpers
@@ -237,7 +172,7 @@ def crossover_points(tree: Sequence[str]) -> list[int]:
 
 
 def cross_subtree(a: Sequence[str], b: Sequence[str], rng: random.Random,
-                  i: int | None = None, j: int | None = None) -> tuple[Tree, Tree]:
+                  i: int | None = None, j: int | None = None) -> tuple[TokenTree, TokenTree]:
     """Swap a random subtree of ``a`` (at ``i``) with one of ``b`` (at ``j``): two offspring."""
     if i is None:
         pts = crossover_points(a)
@@ -254,8 +189,8 @@ def cross_subtree(a: Sequence[str], b: Sequence[str], rng: random.Random,
     return repair_closing(c1), repair_closing(c2)
 
 
-def crossover(a: Tree, b: Tree, nodes: NodeSet, rng: random.Random, reject: Collection[Tree] = (),
-              attempts: int = 100) -> tuple[Tree, Tree] | None:
+def crossover(a: TokenTree, b: TokenTree, nodes: NodeSet, rng: random.Random, reject: Collection[TokenTree] = (),
+              attempts: int = 100) -> tuple[TokenTree, TokenTree] | None:
     """Two valid offspring of ``a`` and ``b`` not in ``reject``, or ``None`` after ``attempts`` tries."""
     known = nodes.known
     pa = crossover_points(a)
@@ -280,8 +215,8 @@ def crossover(a: Tree, b: Tree, nodes: NodeSet, rng: random.Random, reject: Coll
 # ---------------------------------------------------------------- mutation
 
 
-def mutate_delete(tree: Sequence[str], rng: random.Random, index: int | None = None) -> Tree:
-    """Delete the node at ``index`` (random; ``)`` included), after gp.md."""
+def mutate_delete(tree: Sequence[str], rng: random.Random, index: int | None = None) -> TokenTree:
+    """Delete the node at ``index`` (random; ``)`` included): docs/specs.md, "Mutation"."""
     t = list(tree)
     i = int(rng.random() * len(t)) if index is None else index
     tok = t[i]
@@ -319,8 +254,8 @@ def mutate_delete(tree: Sequence[str], rng: random.Random, index: int | None = N
 
 
 def mutate_add(tree: Sequence[str], nodes: NodeSet, rng: random.Random, index: int | None = None,
-               node: str | None = None) -> Tree:
-    """Insert a random node before ``index`` (random), after gp.md."""
+               node: str | None = None) -> TokenTree:
+    """Insert a random node before ``index`` (random): docs/specs.md, "Mutation"."""
     t = list(tree)
     i = int(rng.random() * len(t)) if index is None else index
     new = random_node(nodes, rng) if node is None else node
@@ -339,7 +274,7 @@ def mutate_add(tree: Sequence[str], nodes: NodeSet, rng: random.Random, index: i
             j += 1
         p = _parent(t, i)
         if p is not None and t[p] == new:
-            other = FAL if new == SEQ else SEQ
+            other = FALLBACK if new == SEQUENCE else SEQUENCE
             leaf = random_leaf(nodes, rng)
             t[i:j] = [other, leaf, new, *t[i:j], CLOSE, CLOSE]
         else:
@@ -350,8 +285,8 @@ def mutate_add(tree: Sequence[str], nodes: NodeSet, rng: random.Random, index: i
 
 
 def mutate_change(tree: Sequence[str], nodes: NodeSet, rng: random.Random, index: int | None = None,
-                  node: str | None = None) -> Tree:
-    """Replace the token at ``index`` (random) by a random node (``)`` never drawn), after gp.md."""
+                  node: str | None = None) -> TokenTree:
+    """Replace the token at ``index`` (random) by a random node (``)`` never drawn): docs/specs.md, "Mutation"."""
     t = list(tree)
     i = int(rng.random() * len(t)) if index is None else index
     new = random_node(nodes, rng, close=False) if node is None else node
@@ -362,15 +297,15 @@ def mutate_change(tree: Sequence[str], nodes: NodeSet, rng: random.Random, index
         t[i] = new
     elif old == CLOSE or new[-1] != "(":
         t[i] = new
-    elif old.endswith("?"):  # an old condition goes first, before a random action
+    elif is_condition_name(old):  # an old condition goes first, before a random action
         t[i:i + 1] = [new, old, nodes.actions[int(rng.random() * len(nodes.actions))], CLOSE]
     else:  # an old action goes last, after a random leaf
         t[i:i + 1] = [new, random_leaf(nodes, rng), old, CLOSE]
     return repair_closing(t)
 
 
-def mutate(tree: Tree, nodes: NodeSet, rng: random.Random, probabilities: tuple[float, float, float] = (0.3, 0.4, 0.3),
-           reject: Collection[Tree] = (), attempts: int = 100) -> Tree | None:
+def mutate(tree: TokenTree, nodes: NodeSet, rng: random.Random, probabilities: tuple[float, float, float] = (0.3, 0.4, 0.3),
+           reject: Collection[TokenTree] = (), attempts: int = 100) -> TokenTree | None:
     """A valid mutant of ``tree`` that differs from it and is not in ``reject``, or ``None``.
 
     Each attempt draws the kind (change / add / delete with ``probabilities``)
@@ -398,7 +333,7 @@ def mutate(tree: Tree, nodes: NodeSet, rng: random.Random, probabilities: tuple[
 
 
 def select_tournament(fitness: Sequence[float], k: int, rng: random.Random) -> list[int]:
-    """Indices of ``k`` winners among ``len(fitness)`` candidates: a single-elimination bracket (gp.md).
+    """Indices of ``k`` winners among ``len(fitness)`` candidates: a single-elimination bracket.
 
     The candidates are shuffled; the bracket has ``k * 2**m >= n`` places
     (smallest ``m``); a dummy that always loses follows each of the first

@@ -1,12 +1,13 @@
-"""GP parameters: the paper's Table 1 plus the benchmark's further settings (gp.md)."""
+"""GP parameters: the paper's Table 1 plus the benchmark's further settings (docs/specs.md, "GP parameters")."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any, Mapping
 
 from .._errors import ConfigError
+from ._options import params_from_dict
 
 __all__ = ["GPParams", "fraction_count"]
 
@@ -21,7 +22,7 @@ class GPParams:
     """Every setting of the GP; defaults are the paper's Table 1 and the benchmark's script.
 
     ``mutation_parents`` is ``"intended"`` (tournament among the individuals
-    not chosen for crossover, gp.md) or ``"published"`` (the benchmark code's
+    not chosen for crossover) or ``"published"`` (the benchmark code's
     indexing slip: the first ``mutation`` fraction of the population list,
     whatever their fitness).
     """
@@ -44,6 +45,13 @@ class GPParams:
     mutation_parents: str = "intended"
 
     def __post_init__(self) -> None:
+        problems = self._type_problems()
+        if not problems:  # ranges only make sense once the types are right
+            problems = self._range_problems() + self._rule_problems()
+        if problems:
+            raise ConfigError("GP parameters: " + "; ".join(problems))
+
+    def _type_problems(self) -> list[str]:
         problems = []
         for name in ("population", "generations", "initial_nodes", "crossover_rounds", "mutation_offspring",
                      "attempts", "episodes_per_tree"):
@@ -54,8 +62,10 @@ class GPParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= float(value) <= 1.0:
                 problems.append(f"{name} is a fraction and must be within [0, 1], not {value!r}")
-        if problems:
-            raise ConfigError("GP parameters: " + "; ".join(problems))
+        return problems
+
+    def _range_problems(self) -> list[str]:
+        problems = []
         if self.population < 2:
             problems.append(f"population must be at least 2, not {self.population}")
         if self.generations < 0:
@@ -68,6 +78,16 @@ class GPParams:
         for name in ("attempts", "episodes_per_tree"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1, not {getattr(self, name)}")
+        if self.target is not None and (isinstance(self.target, bool) or not isinstance(self.target, (int, float))
+                                        or math.isnan(self.target)):
+            problems.append(f"target must be a number, not {self.target!r}")
+        if self.patience is not None and (isinstance(self.patience, bool) or not isinstance(self.patience, int)
+                                          or self.patience < 1):
+            problems.append(f"patience must be a whole number of generations >= 1, not {self.patience!r}")
+        return problems
+
+    def _rule_problems(self) -> list[str]:
+        problems = []
         total = self.p_change + self.p_add + self.p_delete
         if abs(total - 1.0) > 1e-9:
             problems.append(f"p_change + p_add + p_delete must be 1, not {total:g}")
@@ -78,14 +98,7 @@ class GPParams:
                             "individuals not chosen for crossover")
         if fraction_count(self.elitism, self.population) >= self.population:
             problems.append("elitism must leave at least one place to tournament selection")
-        if self.target is not None and (isinstance(self.target, bool) or not isinstance(self.target, (int, float))
-                                        or math.isnan(self.target)):
-            problems.append(f"target must be a number, not {self.target!r}")
-        if self.patience is not None and (isinstance(self.patience, bool) or not isinstance(self.patience, int)
-                                          or self.patience < 1):
-            problems.append(f"patience must be a whole number of generations >= 1, not {self.patience!r}")
-        if problems:
-            raise ConfigError("GP parameters: " + "; ".join(problems))
+        return problems
 
     @property
     def n_crossover(self) -> int:
@@ -104,8 +117,4 @@ class GPParams:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "GPParams":
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"GP parameters: unknown setting(s) {', '.join(unknown)}")
-        return cls(**dict(data))
+        return params_from_dict(cls, data, "GP parameters")

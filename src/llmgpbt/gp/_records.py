@@ -1,68 +1,111 @@
-"""Run records: per-generation CSV/JSONL written as the run goes, checkpoints, final files, the curve."""
+"""The files of a search run: records as the run goes, a compact fitness journal, checked checkpoints.
+
+A run folder is treated as a small database: one writer at a time (an
+exclusive lock held for the run's lifetime), no silent overwrite of an
+existing run, and a checkpoint that is checked on load (its schema, a
+SHA-256 checksum over its content, the settings and the records and journal
+up to its offsets) so that an edited, truncated or mismatched folder is a
+clear :class:`ConfigError`, never a wrong result.
+"""
 
 from __future__ import annotations
 
+import base64
 import csv
+import hashlib
 import io
 import json
 import os
+import time
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from .._errors import ConfigError
+from .._io import atomic_write, json_bytes, read_json_object
+from .._lock import LOCK_FILE, FolderLock
+from .._plot import plot_curve
+from ._journal import Entry, decode_chunk, encode_chunk, frame, read_frames
+from ._state import check_fields, check_rng_state, differences
 
-__all__ = ["RunFiles", "plot_curve", "RECORD_FIELDS", "atomic_write"]
+__all__ = ["RunFiles", "RECORD_FIELDS"]
 
 RECORD_FIELDS = ("generation", "episodes", "best_fitness", "mean_fitness", "seconds", "best_tree")
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2
+#: journal entries kept in the checkpoint itself until there are this many, then written as one chunk
+#: (bigger chunks compress hardly better: 5.1 against 5.2 bytes per tree for 8192 and 2048)
+CHUNK_TREES = 2048
+#: a checkpoint holds a population, a random state and at most one chunk's worth of journal
+MAX_CHECKPOINT_BYTES = 64 << 20
+
+_ENVELOPE = {"version": "count", "offsets": "object", "journal_tail": "text", "settings_sha256": "text",
+             "checksum": "text"}
 
 
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
-def _json_bytes(obj: Any) -> bytes:
-    return (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode()
+def _canonical(obj: Any) -> bytes:
+    return json.dumps(obj, sort_keys=True).encode()
+
+
+def _checksum(state: Mapping[str, Any], digests: Mapping[str, str]) -> str:
+    h = hashlib.sha256(_canonical({k: v for k, v in state.items() if k != "checksum"}))
+    for name in sorted(digests):
+        h.update(f"\0{name}\0{digests[name]}".encode())
+    return h.hexdigest()
+
+
+def _write_failed(path: Path, exc: OSError) -> ConfigError:
+    return ConfigError(f"cannot write {str(path)!r}: {exc.strerror or exc}; the run stopped, its last "
+                       f"checkpoint (if any) is intact and can be resumed")
 
 
 class RunFiles:
     """The files of one run in ``out``.
 
-    ``records.csv`` / ``records.jsonl``: one row per generation, flushed as
-    written; ``cache.tsv``: the fitness journal (``fitness<TAB>tree``, only
-    when checkpointing); ``checkpoint.json``: everything to resume;
-    ``settings.json``, ``population.json``, ``summary.json``, ``curve.png``.
+    ``records.jsonl``: one JSON line per generation / step, flushed as
+    written; ``records.csv``: the same table, written when the run ends;
+    ``journal.bin``: the compact fitness journal (only when checkpointing;
+    removed once the run has finished); ``checkpoint.json``: everything to
+    resume, with a checksum; ``settings.json``, ``population.json``,
+    ``summary.json``, ``curve.png``; ``lock``: who holds the folder.
+
+    Use: :meth:`open_run` (or :meth:`start`, or :meth:`load_checkpoint` then
+    :meth:`reopen`), then :meth:`record` / :meth:`journal` /
+    :meth:`checkpoint`, :meth:`finish`, and :meth:`close` in a ``finally``.
+    ``force``: :meth:`start` may overwrite a run already in the folder.
     """
 
     RECORDS_CSV = "records.csv"
     RECORDS_JSONL = "records.jsonl"
-    CACHE = "cache.tsv"
+    JOURNAL = "journal.bin"
     CHECKPOINT = "checkpoint.json"
     SETTINGS = "settings.json"
     POPULATION = "population.json"
     SUMMARY = "summary.json"
     CURVE = "curve.png"
+    LOCK = LOCK_FILE
+    _OLD = ("cache.tsv",)  # earlier versions' journal
 
-    def __init__(self, out: "str | os.PathLike[str]", journal: bool) -> None:
+    def __init__(self, out: "str | os.PathLike[str]", journal: bool = True, *, force: bool = False) -> None:
         self.dir = Path(out)
         self.journal_enabled = journal
-        self._csv = self._jsonl = self._cache = None
-        self._writer: Any = None
+        self.force = force
+        #: the checkpoint just loaded has no journal any more (the run had finished)
+        self.journal_dropped = False
+        self._lock = FolderLock(self.dir)
+        self._jsonl: Any = None
+        self._journal: Any = None
+        self._hashes = {self.RECORDS_JSONL: hashlib.sha256(), self.JOURNAL: hashlib.sha256()}
+        self._pending: list[Entry] = []
+        self._settings_sha = ""
+        self._loaded: tuple[list[dict], dict, list[Entry]] | None = None
+        self._covered: dict[str, int | None] = {}
 
-    # -- opening
-    def _prepare_dir(self) -> None:
-        try:
-            self.dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError(f"cannot create output directory {str(self.dir)!r}: {exc}") from None
-        if not os.access(self.dir, os.W_OK):
-            raise ConfigError(f"output directory {str(self.dir)!r} is not writable")
+    # ------------------------------------------------------------ inspecting
+    def has_run(self) -> bool:
+        return any((self.dir / n).is_file() for n in (self.SETTINGS, self.RECORDS_JSONL, self.CHECKPOINT))
 
     def has_checkpoint(self) -> bool:
         return (self.dir / self.CHECKPOINT).is_file()
@@ -71,124 +114,289 @@ class RunFiles:
         path = self.dir / self.SETTINGS
         if not path.is_file():
             return None
-        try:
-            return json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"cannot read {path}: {exc}") from None
+        return read_json_object(path)
+
+    def _started(self) -> str:
+        for name in (self.SETTINGS, self.RECORDS_JSONL, self.CHECKPOINT):
+            try:
+                return time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime((self.dir / name).stat().st_mtime))
+            except OSError:
+                continue
+        return "at an unknown time"
+
+    # ------------------------------------------------------------ opening
+    def open_run(self, settings: Mapping[str, Any], resume: bool,
+                 check: "Callable[[dict], None] | None" = None) -> tuple[dict, list[dict], dict] | None:
+        """Lock the folder and open the run: a fresh start (returns None), or with ``resume`` the checkpoint.
+
+        Resuming checks that the folder holds a run with a checkpoint, that
+        ``settings`` equal the run's (a difference names each setting), the
+        checkpoint (:meth:`load_checkpoint`), then ``check(state)`` (the
+        method's own fields), and only then cuts the files back to the
+        checkpoint: returns ``(state, records, cache)`` as :meth:`reopen`.
+        """
+        if not resume:
+            self.start(settings)
+            return None
+        if not self.dir.is_dir():
+            raise ConfigError(f"cannot resume {str(self.dir)!r}: the folder does not exist")
+        self._lock.acquire()
+        if not self.has_run():
+            raise ConfigError(f"cannot resume {str(self.dir)!r}: it holds no run")
+        if not self.has_checkpoint():
+            raise ConfigError(f"cannot resume {str(self.dir)!r}: the run there has no checkpoint (it ran without "
+                              f"checkpoints, or was killed before the first); pass --force to start it afresh")
+        saved = self.read_settings()  # missing: load_checkpoint says so
+        diff = [] if saved is None else differences(saved, json.loads(json_bytes(dict(settings))))
+        if diff:
+            raise ConfigError(f"cannot resume {str(self.dir)!r}: the run was started with other settings: "
+                              + "; ".join(diff) + " (resume with the run's settings, or pass --force to start "
+                              "afresh)")
+        state = self.load_checkpoint(check)
+        records, cache = self.reopen()
+        return state, records, cache
 
     def start(self, settings: Mapping[str, Any]) -> None:
-        """A fresh run: settings written, records (and journal) truncated."""
-        self._prepare_dir()
-        for name in (self.CHECKPOINT, self.POPULATION, self.SUMMARY, self.CURVE):
+        """A fresh run: the folder locked, an existing run refused unless ``force``, settings written."""
+        self._lock.acquire()
+        if self.has_run() and not self.force:
+            raise ConfigError(f"{str(self.dir)!r} holds a run (started {self._started()}); pass --force to "
+                              f"overwrite it or --resume to continue it")
+        for name in (self.CHECKPOINT, self.POPULATION, self.SUMMARY, self.CURVE, self.RECORDS_CSV, self.JOURNAL,
+                     *self._OLD):
             try:
                 (self.dir / name).unlink()
             except FileNotFoundError:
                 pass
-        atomic_write(self.dir / self.SETTINGS, _json_bytes(dict(settings)))
-        self._csv = open(self.dir / self.RECORDS_CSV, "w", newline="")
-        self._jsonl = open(self.dir / self.RECORDS_JSONL, "w")
-        self._writer = csv.writer(self._csv)
-        self._writer.writerow(RECORD_FIELDS)
-        self._csv.flush()
-        if self.journal_enabled:
-            self._cache = open(self.dir / self.CACHE, "w")
+            except OSError as exc:
+                raise _write_failed(self.dir / name, exc) from None
+        data = json_bytes(dict(settings))
+        atomic_write(self.dir / self.SETTINGS, data)
+        self._settings_sha = _sha256(_canonical(json.loads(data)))
+        self._open(truncate=True)
 
-    def load_checkpoint(self) -> dict:
+    def _open(self, truncate: bool) -> None:
+        mode = "wb" if truncate else "ab"
+        path = self.dir / self.RECORDS_JSONL
+        try:
+            self._jsonl = open(path, mode)
+            if self.journal_enabled and not self.journal_dropped:
+                path = self.dir / self.JOURNAL
+                self._journal = open(path, mode)
+        except OSError as exc:
+            raise _write_failed(path, exc) from None
+
+    def _prefix(self, name: str, offset: int | None) -> bytes:
+        if offset is None:
+            return b""
+        path = self.dir / name
+        try:
+            data = path.read_bytes()
+        except OSError:
+            raise ConfigError(f"cannot resume: {path} is missing (the checkpoint covers {offset} bytes of it)") from None
+        if len(data) < offset:
+            raise ConfigError(f"cannot resume: {path} holds {len(data)} bytes, fewer than the {offset} the "
+                              f"checkpoint covers")
+        return data[:offset]
+
+    def _read_checkpoint(self) -> dict:
         path = self.dir / self.CHECKPOINT
         try:
+            if path.stat().st_size > MAX_CHECKPOINT_BYTES:
+                raise ValueError(f"larger than {MAX_CHECKPOINT_BYTES} bytes: not a checkpoint of this program")
             state = json.loads(path.read_text())
         except (OSError, ValueError) as exc:
             raise ConfigError(f"cannot read checkpoint {path}: {exc}") from None
-        if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
-            raise ConfigError(f"{path} is not a checkpoint of this llmgpbt version")
-        # JSON has no tuples: trees and the random generator's state come back as lists
-        state["population"] = [tuple(t) for t in state["population"]]
-        version, internal, gauss = state["rng"]
-        state["rng"] = (version, tuple(internal), gauss)
+        check_fields(state, {"version": "count"}, str(path))
+        if state["version"] != CHECKPOINT_VERSION:
+            raise ConfigError(f"{path} is a checkpoint of another llmgpbt version (format {state['version']}, "
+                              f"this version reads {CHECKPOINT_VERSION}); pass --force to start afresh")
+        check_fields(state, _ENVELOPE, str(path))
+        offsets = state["offsets"]
+        check_fields(offsets, {self.RECORDS_JSONL: "count"}, f"{path}: offsets")
+        if offsets.get(self.JOURNAL) is not None:
+            check_fields(offsets, {self.JOURNAL: "count"}, f"{path}: offsets")
         return state
 
-    def reopen(self, offsets: Mapping[str, int]) -> tuple[list[dict], dict[tuple, float]]:
-        """Resume: cut the records and journal back to the checkpoint; return records and cache."""
-        self._prepare_dir()
-        names = [self.RECORDS_CSV, self.RECORDS_JSONL] + ([self.CACHE] if self.journal_enabled else [])
-        for name in names:
-            path = self.dir / name
-            if not path.is_file() or path.stat().st_size < offsets[name]:
-                raise ConfigError(f"cannot resume: {path} is missing or shorter than at the checkpoint")
-            with open(path, "r+b") as fh:
-                fh.truncate(offsets[name])
+    def load_checkpoint(self, check: "Callable[[dict], None] | None" = None) -> dict:
+        """The checkpoint's state after checking its envelope, ``check(state)`` (the method's own fields,
+        see ``_state``), the settings and the checksum (ConfigError otherwise).
+
+        The records and journal it covers are read too (see :meth:`reopen`).
+        """
+        self._lock.acquire()
+        path = self.dir / self.CHECKPOINT
+        state = self._read_checkpoint()
+        if check is not None:
+            check(state)
+        saved = self.read_settings()
+        if saved is None:
+            raise ConfigError(f"cannot resume: {self.dir / self.SETTINGS} is missing; the run's settings are "
+                              f"needed to continue it (pass --force to start afresh)")
+        self._settings_sha = _sha256(_canonical(saved))
+        if self._settings_sha != state["settings_sha256"]:
+            raise ConfigError(f"cannot resume: {self.dir / self.SETTINGS} was changed since the checkpoint")
+        offsets = state["offsets"]
+        self.journal_dropped = offsets.get(self.JOURNAL) is None
+        jsonl = self._prefix(self.RECORDS_JSONL, offsets[self.RECORDS_JSONL])
+        journal = self._prefix(self.JOURNAL, offsets.get(self.JOURNAL))
+        digests = {self.RECORDS_JSONL: _sha256(jsonl), self.JOURNAL: _sha256(journal)}
+        if _checksum(state, digests) != state["checksum"]:
+            raise ConfigError(f"cannot resume: {path} or the records and fitness journal it covers were "
+                              f"changed since it was written (checksum mismatch)")
+        self._hashes = {self.RECORDS_JSONL: hashlib.sha256(jsonl), self.JOURNAL: hashlib.sha256(journal)}
+        self._covered = {self.RECORDS_JSONL: offsets[self.RECORDS_JSONL], self.JOURNAL: offsets.get(self.JOURNAL)}
+        self._loaded = (self._parse_records(jsonl), *self._parse_journal(journal, state["journal_tail"]))
+        return _python_forms(state, str(path))
+
+    def _parse_records(self, data: bytes) -> list[dict]:
         records = []
-        with open(self.dir / self.RECORDS_JSONL) as fh:
-            for line in fh:
-                records.append(json.loads(line))
-        cache: dict[tuple, float] = {}
-        if self.journal_enabled:
-            with open(self.dir / self.CACHE) as fh:
-                for line in fh:
-                    fit, _, tree = line.rstrip("\n").partition("\t")
-                    cache[tuple(tree.split(" "))] = float(fit)
-        self._csv = open(self.dir / self.RECORDS_CSV, "a", newline="")
-        self._writer = csv.writer(self._csv)
-        self._jsonl = open(self.dir / self.RECORDS_JSONL, "a")
-        if self.journal_enabled:
-            self._cache = open(self.dir / self.CACHE, "a")
+        for i, line in enumerate(data.splitlines(), 1):
+            try:
+                rec = json.loads(line)
+            except ValueError:
+                rec = None
+            if not isinstance(rec, dict):
+                raise ConfigError(f"cannot resume: line {i} of {self.dir / self.RECORDS_JSONL} is not a record")
+            records.append(rec)
+        return records
+
+    def _parse_journal(self, data: bytes, tail: str) -> tuple[dict, list[Entry]]:
+        cache: dict = {}
+        where = str(self.dir / self.JOURNAL)
+        for chunk in read_frames(data, where):
+            cache.update(decode_chunk(chunk))
+        try:
+            raw = base64.b64decode(tail, validate=True)
+        except ValueError:
+            raise ConfigError(f"{self.dir / self.CHECKPOINT}: field 'journal_tail' is not base64 text") from None
+        pending = decode_chunk(raw) if raw else []
+        cache.update(pending)
+        return cache, pending
+
+    def reopen(self, offsets: Mapping[str, Any] | None = None) -> tuple[list[dict], dict]:
+        """Resume after :meth:`load_checkpoint`: cut records and journal back to the checkpoint.
+
+        Returns ``(records, cache)``: the records up to the checkpoint and the
+        journal as a dict tree -> fitness (``None`` where the value was not
+        stored: the engine recomputes it).  ``offsets`` is accepted for
+        compatibility; the checkpoint's own are used.
+        """
+        if self._loaded is None:
+            raise ConfigError("reopen needs load_checkpoint first")
+        records, cache, pending = self._loaded
+        self._loaded = None
+        if self.journal_dropped:  # left over if the run ended between its last checkpoint and the removal
+            self._drop_journal()
+        for name, size in self._covered.items():
+            if size is None:
+                continue
+            path = self.dir / name
+            try:
+                with open(path, "r+b") as fh:
+                    fh.truncate(size)
+            except OSError as exc:
+                raise _write_failed(path, exc) from None
+        self._open(truncate=False)
+        self._pending = list(pending)
         return records, cache
 
-    # -- writing
+    # ------------------------------------------------------------ writing
+    def _write(self, fh: Any, name: str, data: bytes) -> None:
+        try:
+            fh.write(data)
+            fh.flush()
+        except OSError as exc:
+            raise _write_failed(self.dir / name, exc) from None
+        self._hashes[name].update(data)
+
     def record(self, rec: Mapping[str, Any]) -> None:
-        self._writer.writerow([repr(rec[k]) if isinstance(rec[k], float) else rec[k] for k in RECORD_FIELDS])
-        self._csv.flush()
-        self._jsonl.write(json.dumps(rec) + "\n")
-        self._jsonl.flush()
+        """Append one record (a JSON line, flushed)."""
+        self._write(self._jsonl, self.RECORDS_JSONL, (json.dumps(dict(rec)) + "\n").encode())
 
-    def journal(self, entries: Iterable[tuple[tuple, float]]) -> None:
-        if self._cache is not None:
-            self._cache.write("".join(f"{fit!r}\t{' '.join(tree)}\n" for tree, fit in entries))
+    def journal(self, entries: Iterable[Entry]) -> None:
+        """Add evaluated trees ``(tree, fitness or None)`` to the journal (durable at the next checkpoint)."""
+        if self.journal_enabled:
+            self._pending.extend((tuple(t), None if f is None else float(f)) for t, f in entries)
 
-    def checkpoint(self, state: dict) -> None:
-        """Flush everything and write ``state`` (plus the file offsets) atomically."""
-        offsets = {}
-        for name, fh in ((self.RECORDS_CSV, self._csv), (self.RECORDS_JSONL, self._jsonl), (self.CACHE, self._cache)):
-            if fh is not None:
+    def checkpoint(self, state: Mapping[str, Any], final: bool = False) -> None:
+        """Make everything so far durable and write ``state`` with offsets and checksum atomically.
+
+        ``final``: the run has finished: the journal is dropped (a finished
+        run needs no fitness cache to be resumed: it is only reported).
+        """
+        if self._journal is not None and len(self._pending) >= CHUNK_TREES and not final:
+            self._write(self._journal, self.JOURNAL, frame(encode_chunk(self._pending)))
+            self._pending = []
+        offsets: dict[str, int | None] = {}
+        for name, fh in ((self.RECORDS_JSONL, self._jsonl), (self.JOURNAL, self._journal)):
+            if fh is None or (final and name == self.JOURNAL):
+                offsets[name] = None
+                continue
+            try:
                 fh.flush()
                 os.fsync(fh.fileno())
-                offsets[name] = fh.tell()
-        state = dict(state, version=CHECKPOINT_VERSION, offsets=offsets)
+            except OSError as exc:
+                raise _write_failed(self.dir / name, exc) from None
+            offsets[name] = fh.tell()
+        tail = "" if final or not self._pending else base64.b64encode(encode_chunk(self._pending)).decode()
+        full = dict(state, version=CHECKPOINT_VERSION, offsets=offsets, journal_tail=tail,
+                    settings_sha256=self._settings_sha)
+        digests = {n: (self._hashes[n].hexdigest() if offsets[n] is not None else _sha256(b"")) for n in offsets}
+        full["checksum"] = _checksum(full, digests)
         # plain JSON, not pickle: a run folder can be shared and resumed without trusting code in it
-        atomic_write(self.dir / self.CHECKPOINT, json.dumps(state).encode())
+        atomic_write(self.dir / self.CHECKPOINT, json.dumps(full).encode())
+        if final:
+            self._drop_journal()
+
+    def _drop_journal(self) -> None:
+        if self._journal is not None:
+            self._journal.close()
+            self._journal = None
+        self._pending = []
+        self.journal_dropped = True
+        try:
+            (self.dir / self.JOURNAL).unlink()
+        except OSError:
+            pass  # a leftover journal is ignored: the checkpoint no longer refers to it
 
     def finish(self, population: Sequence[tuple], fitness: Sequence[float], summary: Mapping[str, Any],
                records: Sequence[Mapping[str, Any]], title: str = "") -> None:
+        """The final files: population, summary, the records as CSV, the curve."""
         pop = [{"tree": " ".join(t), "fitness": f} for t, f in zip(population, fitness)]
-        atomic_write(self.dir / self.POPULATION, _json_bytes(pop))
-        atomic_write(self.dir / self.SUMMARY, _json_bytes(dict(summary)))
-        plot_curve(records, self.dir / self.CURVE, title)
+        atomic_write(self.dir / self.POPULATION, json_bytes(pop))
+        atomic_write(self.dir / self.SUMMARY, json_bytes(dict(summary)))
+        atomic_write(self.dir / self.RECORDS_CSV, records_csv(records))
+        plot_curve(self.dir / self.CURVE, [r["episodes"] for r in records], [r["best_fitness"] for r in records],
+                   title=title)
 
     def close(self) -> None:
-        for fh in (self._csv, self._jsonl, self._cache):
+        """Close the files and release the folder's lock."""
+        for fh in (self._jsonl, self._journal):
             if fh is not None and not fh.closed:
-                fh.close()
+                try:
+                    fh.close()
+                except OSError:
+                    pass
+        self._lock.release()
 
 
-def plot_curve(records: Sequence[Mapping[str, Any]], path: "str | os.PathLike[str]", title: str = "") -> None:
-    """Best fitness against cumulative episodes, as a PNG (matplotlib, Agg canvas)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+def _python_forms(state: dict, where: str) -> dict:
+    """JSON has no tuples: a random generator's state and population trees come back as lists."""
+    if isinstance(state.get("rng"), list):  # not yet converted by the method's own check
+        check_fields(state, {"rng": "rng"}, where)
+        state["rng"] = check_rng_state(state["rng"], where)
+    population = state.get("population")
+    if isinstance(population, list) and all(isinstance(t, (list, tuple)) for t in population):
+        state["population"] = [tuple(t) for t in population]
+    return state
 
-    fig = Figure(figsize=(6.4, 4.0), dpi=100)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    xs = [r["episodes"] for r in records]
-    ys = [r["best_fitness"] for r in records]
-    ax.step(xs, ys, where="post", lw=1.5)
-    ax.set_xlabel("episodes")
-    ax.set_ylabel("best fitness")
-    if ys and min(ys) < -100 and max(ys) > -100:
-        ax.set_ylim(max(min(ys), -100.0) - 5, max(ys) + 2)  # the interesting part; early trees score < -700
-    ax.grid(True, alpha=0.3)
-    if title:
-        ax.set_title(title)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    atomic_write(Path(path), buf.getvalue())
+
+def records_csv(records: Sequence[Mapping[str, Any]]) -> bytes:
+    """The records as CSV text (floats in full precision)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(RECORD_FIELDS)
+    for rec in records:
+        writer.writerow([repr(rec[k]) if isinstance(rec.get(k), float) else rec.get(k, "") for k in RECORD_FIELDS])
+    return buf.getvalue().encode()

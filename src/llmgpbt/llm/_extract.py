@@ -26,7 +26,17 @@ import re
 from dataclasses import dataclass
 
 from .._errors import ParseError, Problem, _ProblemsError
-from ..bt import tokenize, tokenize_compact, tokenize_functional, tokenize_list
+from ..bt import (
+    COMPACT_START,
+    COMPACT_TOKEN,
+    FUNCTIONAL_START,
+    LIST_START,
+    text_form,
+    tokenize,
+    tokenize_compact,
+    tokenize_functional,
+    tokenize_list,
+)
 
 __all__ = ["Extraction", "ExtractionError", "extract_tree", "EXTRACTION_PROBLEM_KINDS", "MAX_ANSWER_CHARS"]
 
@@ -57,12 +67,11 @@ class Extraction:
 
 
 _FENCE = re.compile(r"```[ \t]*([\w+.-]*)[ \t]*\n?(.*?)(?:```|\Z)", re.S)
-_LIST_START = re.compile(r"\[\s*['\"]")
-_FUNC_START = re.compile(
-    r"(?<![\w?])(Sequence|Fallback|Selector|Parallel|ReactiveSequence|ReactiveFallback)\s*\(", re.I
-)
-_COMPACT_START = re.compile(r"(?<![\w?'\"])(?:[sf]|p\d+)\(")
-_COMPACT_TOKEN = re.compile(r"\s*+(?:(?P<open>(?:[sf]|p\d+)\()|(?P<close>\))|(?P<name>[A-Za-z_][A-Za-z0-9_\-]*+\??))")
+# the core's token patterns and form detection (one definition of the text forms)
+_LIST_START = LIST_START
+_FUNC_START = FUNCTIONAL_START
+_COMPACT_START = COMPACT_START
+_COMPACT_TOKEN = COMPACT_TOKEN
 _MAX_CANDIDATES = 50
 
 
@@ -300,10 +309,4 @@ def extract_tree(text: object, *, allow_prose: bool = True) -> Extraction:
     return Extraction(best.tokens, best.form, best.start, best.end, fence, extra)
 
 
-def _form_of(body: str) -> str:
-    s = body.strip()
-    if s.startswith("["):
-        return "list"
-    if _FUNC_START.match(s):
-        return "functional"
-    return "compact"
+_form_of = text_form

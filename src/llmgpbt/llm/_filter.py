@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import math
 import re
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
-from .._errors import ConfigError
-from ..bt import SkillCatalogue, to_compact, from_tokens
+from .._errors import ConfigError, Problem
+from ..bt import SkillCatalogue, from_tokens, to_compact
 from ._generate import GenerationStats, Sampling, generate_trees
 from ._prompt import Prompt
 
-__all__ = ["Threshold", "ScoredTree", "FilterStats", "FilterResult", "filter_trees", "collect_trees", "quantile"]
+__all__ = ["Threshold", "ScoredTree", "FilterStats", "FilterResult", "AnswerEvent", "filter_trees", "collect_trees",
+           "quantile"]
 
 Evaluate = Callable[[Sequence[str]], "tuple[float, bool]"]
 
@@ -167,6 +169,7 @@ class FilterResult:
     generation: GenerationStats | None = None
     requested: int = 0
     rounds: int = 0
+    timed_out: bool = False  # the time limit ended the collection before n trees were accepted
 
     def to_stats(self) -> dict[str, Any]:
         f = self.stats
@@ -193,6 +196,7 @@ class FilterResult:
             },
             "episodes": f.episodes,
             "evaluations": f.evaluations,
+            "timed_out": self.timed_out,
         }
         return out
 
@@ -211,6 +215,68 @@ def filter_trees(
     return FilterResult(tuple(accepted), tuple(rejected), stats, None, len(accepted), 1)
 
 
+@dataclass(frozen=True)
+class AnswerEvent:
+    """Progress of :func:`collect_trees`, sent to ``on_answer`` after every LLM answer is checked.
+
+    ``answers`` counts the answers so far (follow-ups included), ``wanted``
+    the trees asked for, ``valid`` the valid trees so far; ``fitness`` is
+    this answer's tree fitness (``None``: not a valid tree),
+    ``best_fitness`` the best so far; ``elapsed`` seconds since the start,
+    ``seconds`` the time limit (``None``: none).
+    """
+
+    answers: int
+    wanted: int
+    valid: int
+    fitness: float | None
+    best_fitness: float | None
+    elapsed: float
+    seconds: float | None = None
+    problems: tuple[str, ...] = ()  # problem kinds of this answer when it was rejected
+
+    def describe(self) -> str:
+        """A one-line progress text: ``answer 7/30: valid (-787.64); 7 valid, best -787.64; 12.3 s of 20 s``."""
+        what = f"valid ({self.fitness:.2f})" if self.fitness is not None else \
+            "rejected (" + (", ".join(sorted(set(self.problems))) or "no tree") + ")"
+        best = f"best {self.best_fitness:.2f}" if self.best_fitness is not None else "no valid tree yet"
+        limit = f" of {self.seconds:g} s" if self.seconds is not None else ""
+        return (f"answer {self.answers}/{self.wanted}: {what}; {self.valid} valid, {best}; "
+                f"{self.elapsed:.1f} s{limit}")
+
+
+class _Progress:
+    """The ``observe`` hook of the rounds: evaluates each valid tree at once and reports an :class:`AnswerEvent`."""
+
+    def __init__(self, memo: _Memo, wanted: int, seconds: float | None, on_answer: Any, clock: Any) -> None:
+        self.memo, self.wanted, self.seconds, self.on_answer, self.clock = memo, wanted, seconds, on_answer, clock
+        self.start = clock()
+        self.answers = self.valid = 0
+        self.best: float | None = None
+
+    def __call__(self, answer: str, tokens: tuple[str, ...] | None, problems: Sequence[Problem]) -> None:
+        self.answers += 1
+        fitness = None
+        if tokens is not None:
+            self.valid += 1
+            fitness = self.memo(tokens)[0]
+            self.best = fitness if self.best is None else max(self.best, fitness)
+        if self.on_answer is not None:
+            self.on_answer(AnswerEvent(self.answers, self.wanted, self.valid, fitness, self.best,
+                                       self.clock() - self.start, self.seconds, tuple(p.kind for p in problems)))
+
+
+def _check_limits(n: int, budget: int, batch_size: int | None, seconds: float | None) -> None:
+    if n < 1:
+        raise ConfigError(f"n must be >= 1, not {n}")
+    if budget < 1:
+        raise ConfigError(f"the answer budget must be >= 1, not {budget}")
+    if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
+        raise ConfigError(f"the batch size must be an integer >= 1, not {batch_size!r}")
+    if seconds is not None and not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
+        raise ConfigError(f"the LLM time limit must be a finite number of seconds > 0, not {seconds!r}")
+
+
 def collect_trees(
     provider: Any,
     prompt: Prompt,
@@ -226,6 +292,9 @@ def collect_trees(
     seed: int | None = None,
     allow_prose: bool = False,
     episodes_per_evaluation: int = 1,
+    seconds: float | None = None,
+    on_answer: Callable[[AnswerEvent], None] | None = None,
+    clock: Callable[[], float] = time.monotonic,
 ) -> FilterResult:
     """Ask, validate, evaluate and filter until ``n`` trees are accepted or ``budget`` answers are spent.
 
@@ -233,38 +302,44 @@ def collect_trees(
     first answers, regenerates rejected ones (:func:`generate_trees`), and
     judges the valid trees of the round (a quantile threshold is over every
     valid tree judged so far, this round's included; earlier decisions
-    stand).  ``budget`` (default ``max(4 * n, n * max_attempts)``)
-    bounds the LLM answers, follow-ups included; when little is left, a
-    round gets fewer attempts per tree.  The ``n`` best accepted trees are
-    returned (the others accepted in the last round count as rejected).
+    stand).  ``budget`` (default ``max(4 * n, n * max_attempts)``) bounds
+    the answers, follow-ups included (fewer attempts per tree near the end).
+    ``seconds`` bounds the time: once it is up no further request is made
+    and the trees so far are judged (``timed_out``).  ``on_answer`` gets an
+    :class:`AnswerEvent` after every answer.  Returns the ``n`` best accepted
+    trees (other accepted ones count as rejected).
     """
-    if n < 1:
-        raise ConfigError(f"n must be >= 1, not {n}")
-    if budget is None:
-        budget = max(4 * n, n * max_attempts)
-    if budget < 1:
-        raise ConfigError(f"the answer budget must be >= 1, not {budget}")
+    budget = max(4 * n, n * max_attempts) if budget is None else budget
+    _check_limits(n, budget, batch_size, seconds)
+    deadline = None if seconds is None else clock() + seconds
     gen_total = GenerationStats()
     fstats = FilterStats()
     memo = _Memo(evaluate, episodes_per_evaluation, fstats)
+    observe = _Progress(memo, n, seconds, on_answer, clock)
     accepted: list[ScoredTree] = []
     rejected: list[ScoredTree] = []
-    rounds = 0
-    while len(accepted) < n and gen_total.answers < budget:
+    rounds, timed_out = 0, False
+    while len(accepted) < n and gen_total.answers < budget and not timed_out:
         left = budget - gen_total.answers
-        want = batch_size or (n - len(accepted))
-        want = max(1, min(want, left))
+        want = max(1, min(batch_size or (n - len(accepted)), left))
         # follow-ups may overrun the budget by at most (max_attempts - 1) answers per tree; cap attempts
         attempts = max(1, min(max_attempts, left // want))
         result = generate_trees(provider, prompt, catalogue, want, max_attempts=attempts, sampling=sampling,
-                                seed=seed, allow_prose=allow_prose, round_label=rounds)
+                                seed=seed, allow_prose=allow_prose, round_label=rounds, observe=observe,
+                                deadline=deadline, clock=clock)
         gen_total.merge(result.stats)
         rounds += 1
+        timed_out = result.timed_out or (deadline is not None and clock() >= deadline)
         earlier = [t.fitness for t in (*accepted, *rejected)]
         acc, rej = _judge(((c.tokens, c.attempts) for c in result.candidates), memo, threshold, fstats, earlier)
         accepted += acc
         rejected += rej
+    best, extra = _best(accepted, n)
+    return FilterResult(tuple(best), tuple(rejected + extra), fstats, gen_total, n, rounds,
+                        timed_out and len(best) < n)
+
+
+def _best(accepted: Sequence[ScoredTree], n: int) -> tuple[list[ScoredTree], list[ScoredTree]]:
+    """The ``n`` fittest (ties: the earlier first) and the rest."""
     order = sorted(range(len(accepted)), key=lambda i: (-accepted[i].fitness, i))
-    best = [accepted[i] for i in order[:n]]
-    extra = [accepted[i] for i in order[n:]]
-    return FilterResult(tuple(best), tuple(rejected + extra), fstats, gen_total, n, rounds)
+    return [accepted[i] for i in order[:n]], [accepted[i] for i in order[n:]]

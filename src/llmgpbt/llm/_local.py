@@ -25,10 +25,12 @@ import hashlib
 import os
 import secrets
 import threading
+import time
 from pathlib import Path
 from typing import Any, Iterable
 
-from llmgpbt._errors import ProviderError
+from .._errors import ConfigError, DeadlineExceeded, ProviderError
+from ._request import GenerationRequest, check_count
 
 __all__ = ["LocalProvider", "default_model_path", "completion_prompt"]
 
@@ -119,8 +121,9 @@ def _sample_seed(seed: int, i: int, attempt: int = 0) -> int:
 
 
 class LocalProvider:
-    """An in-process llama.cpp model (default: Gemma 3 270M from PyPI).
+    """An in-process llama.cpp model (default: Gemma 3 270M from PyPI), a :class:`Provider`.
 
+    ``model_path`` is a GGUF file (default: :func:`default_model_path`).
     ``prompt_style="chat"`` (default) uses the chat template stored in the
     GGUF; ``"completion"`` turns the messages into one plain-text prompt
     ending in ``answer_cue`` (see :func:`completion_prompt`).  Measured on
@@ -129,10 +132,21 @@ class LocalProvider:
     ``n_threads=None`` uses every core this process may run on.  With a
     grammar, a sample cut off by ``max_tokens`` is drawn again (with a seed
     derived from the same seed) up to ``truncation_retries`` times.
-    The model is loaded on the first :meth:`generate` call and kept.
+    The model is loaded on the first request and kept; one slot with
+    ``cache_prompt`` keeps the KV cache of the last prompt, so the next
+    answer to the same system prompt re-reads only the tokens that differ.
+    ``sequential`` tells callers that answers are produced one after the
+    other (asking for one per request costs nothing and lets them stop in
+    time); ``default_seconds`` is the time limit it suggests.
     """
 
     name = "local"
+    sequential = True
+    #: the LLM phase's time limit with this provider when the caller sets none (:func:`default_llm_seconds`):
+    #: on 2 shared cores an answer takes 2-10 s, and the GP does the planning
+    default_seconds = 20.0
+    #: the format example of its prompt: names that are no skills (it copied real ones verbatim)
+    prompt_example = "illustration"
 
     def __init__(
         self,
@@ -146,8 +160,9 @@ class LocalProvider:
         verbose: bool = False,
     ) -> None:
         if prompt_style not in ("completion", "chat"):
-            raise ValueError("prompt_style must be 'completion' or 'chat'")
+            raise ConfigError(f"prompt_style must be 'completion' or 'chat', not {prompt_style!r}")
         self.model_path = model_path
+        self.model = str(model_path) if model_path else "default"
         self.n_ctx = n_ctx
         self.n_threads = n_threads or _available_cores()
         self.prompt_style = prompt_style
@@ -157,6 +172,10 @@ class LocalProvider:
         self._server: Any = None
         self._lock = threading.Lock()
         self._api_key = secrets.token_hex(16)
+
+    def identity(self) -> dict[str, Any]:
+        return {"provider": self.name, "model": self.model, "prompt_style": self.prompt_style,
+                "answer_cue": self.answer_cue, "truncation_retries": self.truncation_retries, "n_ctx": self.n_ctx}
 
     # -- loading ---------------------------------------------------------
 
@@ -182,7 +201,7 @@ class LocalProvider:
         params = xllamacpp.CommonParams()
         params.model.path = str(path)
         params.n_ctx = self.n_ctx
-        params.n_parallel = 1
+        params.n_parallel = 1  # one slot: every request reuses the KV cache of the previous prompt
         params.cpuparams.n_threads = self.n_threads
         params.cpuparams_batch.n_threads = self.n_threads
         params.verbosity = 3 if self.verbose else -1
@@ -207,7 +226,33 @@ class LocalProvider:
 
     # -- generating ------------------------------------------------------
 
-    def generate(
+    def generate(self, request: GenerationRequest) -> list[str]:
+        """The :class:`Provider` interface: ``request.n`` answers (see :meth:`complete`)."""
+        answers = self.complete(
+            [dict(m) for m in request.messages], n=request.n, temperature=float(request.temperature),
+            top_p=float(request.top_p), seed=request.seed, grammar=request.grammar, max_tokens=request.max_tokens,
+            deadline=request.deadline,
+        )
+        return check_count(self.name, answers, request.n)
+
+    def _request(self, messages: list[dict], temperature: float, top_p: float, grammar: str | None,
+                 max_tokens: int) -> tuple[str, dict[str, Any]]:
+        """(handler name, llama.cpp request body) of one sample."""
+        request: dict[str, Any] = {
+            "max_tokens": int(max_tokens), "temperature": float(temperature), "top_p": float(top_p),
+            "top_k": 0, "min_p": 0.0, "repeat_penalty": 1.0, "cache_prompt": True,
+        }
+        if grammar:
+            request["grammar"] = grammar
+        if self.prompt_style == "completion":
+            request["prompt"] = completion_prompt(messages, answer_cue=self.answer_cue)
+            if not grammar:
+                request["stop"] = ["\n\n", "\nTask:"]
+            return "handle_completions", request
+        request["messages"] = [{"role": m.get("role"), "content": _text_of(m.get("content"))} for m in messages]
+        return "handle_chat_completions", request
+
+    def complete(
         self,
         messages: list[dict],
         *,
@@ -217,6 +262,7 @@ class LocalProvider:
         seed: int | None = None,
         grammar: str | None = None,
         max_tokens: int = 512,
+        deadline: float | None = None,
     ) -> list[str]:
         """Return ``n`` answers to ``messages`` (OpenAI-style dicts).
 
@@ -224,53 +270,69 @@ class LocalProvider:
         ``i`` uses a seed derived from ``(seed, i)``.  ``seed=None`` draws
         fresh seeds.  ``grammar`` is a GBNF text (see :func:`build_gbnf`); an
         answer still cut off by ``max_tokens`` after the retries is returned
-        as it is (incomplete).
+        as it is (incomplete).  With a ``deadline`` (:func:`time.monotonic`
+        time) the answer is streamed and stopped when the deadline passes:
+        then :class:`DeadlineExceeded` is raised (no incomplete answer is
+        returned).
         """
         if n < 1:
-            raise ValueError("n must be >= 1")
+            raise ConfigError(f"n must be >= 1, not {n}")
         if seed is None:
             seed = secrets.randbits(63)
-        request: dict[str, Any] = {
-            "max_tokens": int(max_tokens),
-            "temperature": float(temperature),
-            "top_p": float(top_p),
-            "top_k": 0,
-            "min_p": 0.0,
-            "repeat_penalty": 1.0,
-            "cache_prompt": True,
-        }
-        if grammar:
-            request["grammar"] = grammar
-        if self.prompt_style == "completion":
-            handler = "handle_completions"
-            request["prompt"] = completion_prompt(messages, answer_cue=self.answer_cue)
-            if not grammar:
-                request["stop"] = ["\n\n", "\nTask:"]
-        else:
-            handler = "handle_chat_completions"
-            request["messages"] = [
-                {"role": m.get("role"), "content": _text_of(m.get("content"))} for m in messages
-            ]
-        answers = []
+        handler, request = self._request(messages, temperature, top_p, grammar, max_tokens)
         with self._lock:
-            server = self._load()
-            call = getattr(server, handler)
-            for i in range(n):
-                # Under a grammar the tiny model sometimes rambles on (long
-                # runs of conditions) until max_tokens cuts the tree off; such
-                # an answer can never parse, so draw that sample again with
-                # another seed derived from (seed, i, attempt).
-                for attempt in range(self.truncation_retries + 1):
-                    request["seed"] = _sample_seed(seed, i, attempt)
-                    try:
-                        result = call(request)
-                    except Exception as exc:
-                        raise ProviderError(f"local model failed: {exc}") from exc
-                    text, finish = _answer_text(result)
-                    if not (grammar and finish == "length"):
-                        break
-                answers.append(text)
-        return answers
+            call = getattr(self._load(), handler)
+            if deadline is not None:
+                call = _streaming(call, deadline)
+            return [self._sample(call, request, seed, i, bool(grammar)) for i in range(n)]
+
+    def _sample(self, call: Any, request: dict[str, Any], seed: int, i: int, grammar: bool) -> str:
+        # Under a grammar the tiny model sometimes rambles on (long runs of
+        # conditions) until max_tokens cuts the tree off; such an answer can
+        # never parse, so draw that sample again with another seed derived
+        # from (seed, i, attempt).
+        text = ""
+        for attempt in range(self.truncation_retries + 1):
+            request["seed"] = _sample_seed(seed, i, attempt)
+            try:
+                result = call(request)
+            except DeadlineExceeded:
+                raise
+            except Exception as exc:
+                raise ProviderError(f"local model failed: {exc}") from exc
+            text, finish = _answer_text(result)
+            if not (grammar and finish == "length"):
+                break
+        return text
+
+
+def _streaming(call: Any, deadline: float) -> Any:
+    """``call`` with the answer streamed, stopped at ``deadline``; returns a result like the unstreamed one."""
+
+    def streamed(request: dict[str, Any]) -> dict[str, Any]:
+        parts: list[str] = []
+        finish: list[Any] = [None]
+        late = [False]
+
+        def on_chunk(chunk: Any) -> bool:
+            if isinstance(chunk, dict) and "error" in chunk:
+                finish[0] = chunk
+                return True
+            choice = (chunk.get("choices") or [{}])[0] if isinstance(chunk, dict) else {}
+            delta = choice.get("delta") or {}
+            parts.append(str(delta.get("content") or choice.get("text") or chunk.get("content") or ""))
+            finish[0] = choice.get("finish_reason") or finish[0]
+            late[0] = time.monotonic() >= deadline
+            return late[0]  # True stops the generation
+
+        call(dict(request, stream=True), on_chunk)
+        if isinstance(finish[0], dict):
+            return finish[0]
+        if late[0] and finish[0] is None:
+            raise DeadlineExceeded("the LLM time limit passed while the local model was answering")
+        return {"choices": [{"message": {"content": "".join(parts)}, "finish_reason": finish[0]}]}
+
+    return streamed
 
 
 def _answer_text(result: Any) -> tuple[str, str | None]:

@@ -9,8 +9,12 @@ the robot through ``robot`` (default: "a robot").
 
 The user message is the task in plain language, with the environment image
 attached.  No example of a solution tree for the task is ever included:
-the only example in the format paragraph is a two-leaf fragment built from
-the catalogue's first condition and first action.
+the only example in the format paragraph is a two-leaf fragment.  By
+default (``example="skills"``) it is built from the catalogue's first
+condition and first action, the paper's prompt, which the recorded answers
+and the experiments replay; ``example="illustration"`` uses names that are no
+skills of the catalogue, for models that copy the example verbatim (the
+embedded 270M model did in most answers).
 
 Messages are OpenAI-style dicts (``{"role": ..., "content": ...}``); the
 image is an ``image_url`` part holding a base64 data URL.
@@ -20,11 +24,12 @@ from __future__ import annotations
 
 import base64
 import hashlib
+import re
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from .._errors import ConfigError, Problem, UnknownNameError
-from ..bt import SkillCatalogue
+from .._errors import ConfigError, LlmgpbtError, Problem, UnknownNameError
+from ..bt import SkillCatalogue, tokenize
 
 __all__ = [
     "PROMPT_VARIANTS",
@@ -34,6 +39,9 @@ __all__ = [
     "build_prompt",
     "system_message",
     "feedback_message",
+    "example_tokens",
+    "EXAMPLE_KINDS",
+    "prompt_signature",
 ]
 
 PROMPT_VARIANTS = ("minimal", "detailed")
@@ -87,13 +95,18 @@ class Image:
 
 @dataclass(frozen=True)
 class Prompt:
-    """A planning prompt: system message, user task, optional image."""
+    """A planning prompt: system message, user task, optional image.
+
+    ``examples`` are the token lists the system message shows (its format
+    example): an answer that is exactly one of them is rejected.
+    """
 
     system: str
     user: str
     image: Image | None = None
     variant: str = "minimal"
     form: str = "list"
+    examples: tuple[tuple[str, ...], ...] = ()
 
     def messages(self) -> list[dict]:
         """The OpenAI-style chat messages (the image as a data-URL part)."""
@@ -107,18 +120,89 @@ class Prompt:
         return [{"role": "system", "content": self.system}, {"role": "user", "content": user}]
 
 
-def _example(catalogue: SkillCatalogue, form: str, example: tuple[str, str] | None) -> str | None:
-    """A two-leaf fallback fragment (not a solution of any task)."""
-    if example is None:
+#: the kinds of format example: the catalogue's own first skills (the paper's prompt) or illustrative names
+EXAMPLE_KINDS = ("skills", "illustration")
+# Names of the illustration example: no skill of the catalogue, so that a model
+# cannot answer with a copy of the example (the grammar of the local model
+# forbids them; the validator rejects them with feedback).
+_ILLUSTRATIONS = (("door_open?", "open_door"), ("light_on?", "switch_on"), ("box_full?", "fill_box"))
+
+Example = tuple[str, str] | str | None
+
+
+def _example_names(catalogue: SkillCatalogue, example: Example) -> tuple[tuple[str, str], bool] | None:
+    """((condition, action) of the format example, whether they are skills), or None: no example to give."""
+    if example is None or example == "skills":
         if not catalogue.conditions or not catalogue.actions:
             return None
-        example = (catalogue.conditions[0], catalogue.actions[0])
-    cond, act = example
+        return (catalogue.conditions[0], catalogue.actions[0]), True
+    if isinstance(example, str):
+        if example != "illustration":
+            raise UnknownNameError("prompt example", example, EXAMPLE_KINDS)
+        return _illustration(catalogue), False
     for name in example:
         catalogue[name]  # unknown names raise, with a suggestion
-    if form == "list":
-        return f"['f(', '{cond}', '{act}', ')']"
-    return f"f( {cond} {act} )"
+    return (example[0], example[1]), True
+
+
+def _illustration(catalogue: SkillCatalogue) -> tuple[str, str]:
+    names = set(catalogue.names)
+    for cond, act in _ILLUSTRATIONS:
+        if cond not in names and act not in names:
+            return cond, act
+    return "condition_x?", "action_y"  # pragma: no cover - a catalogue holding every illustration
+
+
+def _example(catalogue: SkillCatalogue, form: str, example: Example) -> str:
+    """A two-leaf fallback fragment (not a solution of any task), with a note when its names are no skills."""
+    found = _example_names(catalogue, example)
+    if found is None:
+        return ""
+    (cond, act), real = found
+    text = f"['f(', '{cond}', '{act}', ')']" if form == "list" else f"f( {cond} {act} )"
+    if real:
+        return f"For example, a fallback with a condition and an action is {text}."
+    return (f"For example, for a robot with a condition {cond} and an action {act} (names for illustration only, "
+            f"not skills of this robot), a fallback of the two is {text}.")
+
+
+def _example_tokens(catalogue: SkillCatalogue, example: Example) -> tuple[tuple[str, ...], ...]:
+    found = _example_names(catalogue, example)
+    if found is None:
+        return ()
+    (cond, act), _ = found
+    return (("f(", cond, act, ")"),)
+
+
+def example_tokens(text: str) -> tuple[tuple[str, ...], ...]:
+    """Every token list written in ``text`` as a bracketed list (``['f(', 'a?', 'b', ')']``).
+
+    An answer that merely copies one of them is no plan (see
+    :func:`llmgpbt.llm.check_answer`).  Compact trees are not looked for:
+    in prose they cannot be told from words in brackets.
+    """
+    found = []
+    for m in re.finditer(r"\[[^\[\]]*\]", text):
+        try:
+            tokens = tuple(tokenize(m.group(0)))
+        except LlmgpbtError:
+            continue
+        if tokens and tokens not in found:
+            found.append(tokens)
+    return tuple(found)
+
+
+_SKILL_LINE = re.compile(r"^- ([^\s:,]+): ", re.M)
+
+
+def prompt_signature(system: str) -> tuple[str, tuple[str, ...]]:
+    """(variant, skill names) of a system message written by :func:`system_message`.
+
+    What answers depend on, whatever the wording of facts and format: the
+    ``detailed`` variant is the one with a robot-facts paragraph.
+    """
+    variant = "detailed" if "\nRobot facts:" in system else "minimal"
+    return variant, tuple(_SKILL_LINE.findall(system))
 
 
 def _facts(catalogue: SkillCatalogue) -> list[str]:
@@ -132,11 +216,10 @@ def _facts(catalogue: SkillCatalogue) -> list[str]:
     return out
 
 
-def _format_paragraph(catalogue: SkillCatalogue, form: str, parallel: bool, example: tuple[str, str] | None) -> str:
+def _format_paragraph(catalogue: SkillCatalogue, form: str, parallel: bool, example: Example) -> str:
     opens = "'s(' opens a sequence, 'f(' opens a fallback"
     if parallel:
         opens += ", 'p2(' opens a parallel that needs 2 successes"
-    example = _example(catalogue, form, example)
     if form == "list":
         text = (
             "Output format: write the tree as a Python list of strings in prefix order, where "
@@ -149,8 +232,9 @@ def _format_paragraph(catalogue: SkillCatalogue, form: str, parallel: bool, exam
             f"{opens.replace(chr(39), '')} and ) closes the most recently opened control node."
         )
         what = "tree"
-    if example:
-        text += f" For example, a fallback with a condition and an action is {example}."
+    example_text = _example(catalogue, form, example)
+    if example_text:
+        text += " " + example_text
     text += (
         " Rules: the tree has a single root; a condition must not be the last child of a control node; "
         "do not put a sequence directly inside a sequence or a fallback directly inside a fallback. "
@@ -166,15 +250,17 @@ def system_message(
     robot: str | None = None,
     form: str = "list",
     parallel: bool = False,
-    example: tuple[str, str] | None = None,
+    example: Example = None,
 ) -> str:
     """The planner's system message for ``catalogue``.
 
     ``robot`` completes "You are the task planner of ..." (e.g. "a mobile
     manipulator robot working in an office"); ``parallel`` documents the
     Parallel node too (the benchmark's worlds do not use it); ``example``
-    is the (condition, action) pair of the format's two-leaf example
-    (default: the catalogue's first condition and first action).
+    chooses the format's two-leaf example: ``"skills"`` (default, also
+    ``None``: the catalogue's first condition and first action, the paper's
+    prompt), ``"illustration"`` (names that are no skills, so the example
+    cannot be copied as an answer) or a (condition, action) pair.
     """
     if variant not in PROMPT_VARIANTS:
         raise UnknownNameError("prompt variant", variant, PROMPT_VARIANTS)
@@ -215,19 +301,21 @@ def build_prompt(
     robot: str | None = None,
     form: str = "list",
     parallel: bool = False,
-    example: tuple[str, str] | None = None,
+    example: Example = None,
 ) -> Prompt:
     """The full prompt: system message from ``catalogue``, ``task`` as the user message, ``image`` attached."""
     if not task or not task.strip():
         raise ConfigError("the task is empty: describe what the robot should do")
     if isinstance(image, (bytes, bytearray)):
         image = Image.from_bytes(bytes(image))
+    system = system_message(catalogue, variant, robot=robot, form=form, parallel=parallel, example=example)
     return Prompt(
-        system=system_message(catalogue, variant, robot=robot, form=form, parallel=parallel, example=example),
+        system=system,
         user=task.strip(),
         image=image,
         variant=variant,
         form=form,
+        examples=_example_tokens(catalogue, example),
     )
 
 

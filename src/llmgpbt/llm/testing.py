@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Callable, Iterable, Sequence, Union
 
 from .._errors import ProviderError
-from ._providers import GenerationRequest
+from ._request import GenerationRequest
 
 __all__ = ["ScriptedProvider"]
 
@@ -22,13 +22,15 @@ class ScriptedProvider:
     ``script`` is an iterable of answers (an exception instance in it is
     raised when reached) or a function ``request -> answers``.  Running out
     of answers raises :class:`ProviderError`.  ``requests`` keeps every
-    request received.
+    request received.  ``sequential=True`` makes it look like the embedded
+    model (answers one after the other: callers ask for one per request).
     """
 
     name = "scripted"
 
-    def __init__(self, script: Script, *, model: str = "script") -> None:
+    def __init__(self, script: Script, *, model: str = "script", sequential: bool = False) -> None:
         self.model = model
+        self.sequential = sequential
         self.requests: list[GenerationRequest] = []
         if callable(script):
             self._fn: Callable[[GenerationRequest], Sequence[str]] | None = script

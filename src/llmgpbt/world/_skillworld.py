@@ -8,12 +8,14 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .._errors import ConfigError
-from ..bt import ActionHooks, SkillCatalogue, TickEngine, run_ticks
-from ._protocol import EpisodeResult, Run
+from .._errors import ConfigError, did_you_mean
+from ..bt import EPISODE_LIMITS, ActionHooks, SkillCatalogue, TickEngine, is_condition_name, run_ticks
+from ._protocol import EpisodeResult, Run, World
 
 __all__ = ["SkillWorld"]
-class SkillWorld:
+
+
+class SkillWorld(World):
     """Base class that makes a Python world a few methods long (docs/worlds.md).
 
     Subclass it, set ``name`` and ``catalogue`` (e.g. ``load_catalogue(path)``),
@@ -29,7 +31,9 @@ class SkillWorld:
       restarted); default: a failure is forgotten, a success is kept;
       optionally ``<action>_started(self)``: called when the action goes RUNNING;
     * ``terms(self) -> dict[str, float]``, ``completed(self) -> bool`` and
-      ``default_weights(self)`` (see :class:`llmgpbt.fitness.Weights`).
+      ``default_weights(self)`` (see :class:`llmgpbt.fitness.Weights`);
+    * optionally the rest of :class:`World`: ``default_task``,
+      ``robot_description``, ``render_top_view()``, ``reference()``.
 
     It provides the :class:`llmgpbt.bt.Leaves` binding, the tick engine and
     the episode loop (``max_ticks``, ``max_failures``, ``success_streak``).
@@ -39,9 +43,10 @@ class SkillWorld:
 
     name: str = "skill-world"
     catalogue: SkillCatalogue
-    max_ticks: int = 60
-    max_failures: int = 5
-    success_streak: int = 2
+    # the benchmark's episode rules (bt's one home); a world may set its own
+    max_ticks: int = EPISODE_LIMITS.max_ticks
+    max_failures: int = EPISODE_LIMITS.max_failures
+    success_streak: int = EPISODE_LIMITS.success_streak
 
     def __init__(self, **options: Any) -> None:
         self.options = MappingProxyType(dict(options))
@@ -66,14 +71,13 @@ class SkillWorld:
         return p > 0 and float(self.rng.random()) < p
 
     def _method(self, name: str) -> Callable[[], Any]:
-        base = name[:-1] if name.endswith("?") else name
-        candidates = ("is_" + base, base) if name.endswith("?") else (base,)
+        condition = is_condition_name(name)
+        base = name[:-1] if condition else name
+        candidates = ("is_" + base, base) if condition else (base,)
         for c in candidates:
             m = getattr(self, c, None)
             if callable(m):
                 return m
-        from .._errors import did_you_mean
-
         methods = [a for a in dir(self) if not a.startswith("_") and callable(getattr(self, a, None))]
         raise ConfigError(f"world {self.name!r}: skill {name!r} has no method {candidates[-1]!r}"
                            f"{did_you_mean(candidates[-1], methods)}")

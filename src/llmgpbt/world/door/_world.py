@@ -12,7 +12,6 @@ open_door pass_door close_door ) )``.
 
 from __future__ import annotations
 
-import io
 import math
 from pathlib import Path
 from types import MappingProxyType
@@ -21,6 +20,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..._errors import ConfigError, UnknownNameError
+from .._pictures import figure_png, pyplot
+from .._protocol import Reference
 from .._skillworld import SkillWorld
 from .._yaml import load_catalogue
 
@@ -52,6 +53,11 @@ _MINIMAL = {
         "at_door?", "door_open?", "door_locked?", "have_key?"],
 }
 SKILL_SETS = ("minimal", "all")
+#: scenario -> (fitness, tree) of the deterministic optimum
+_OPTIMA = {
+    1: (-5.5, "f( task_done? s( go_to_door open_door pass_door close_door ) )"),
+    2: (-8.477132232948902, "f( task_done? s( fetch_key go_to_door unlock_door open_door pass_door close_door ) )"),
+}
 
 
 def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
@@ -92,6 +98,11 @@ class DoorWorld(SkillWorld):
         if self.scenario == 2:
             return "The door of the room is locked. Get into the room and close the door behind you."
         return "Get into the room and close the door behind you."
+
+    def reference(self) -> Reference:
+        """The deterministic optimum of the scenario (docs/worlds.md)."""
+        best, tree = _OPTIMA[self.scenario]
+        return Reference(best, (("optimum", tree),), "the optimal tree of the deterministic profile")
 
     # -- episode -------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
@@ -228,11 +239,9 @@ class DoorWorld(SkillWorld):
 
     # -- picture -------------------------------------------------------------
     def render_top_view(self) -> bytes:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
         from matplotlib.patches import Rectangle
+
+        plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(7, 3.2), dpi=100)
         ax.add_patch(Rectangle((-4.5, -1.5), 8.5, 4.5, facecolor="#eeeeee", edgecolor="#444"))
@@ -254,7 +263,4 @@ class DoorWorld(SkillWorld):
         ax.set_aspect("equal")
         ax.set_title(f"door world, scenario {self.scenario}: top view (m)", fontsize=10)
         fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png")
-        plt.close(fig)
-        return buf.getvalue()
+        return figure_png(fig)

@@ -1,4 +1,11 @@
-"""Integer codes of the office nodes, shared by the Python side and the C evaluator."""
+"""Integer codes of the office nodes, shared by the Python side and the C evaluator.
+
+``CODE_*``, ``LEAF_BASE`` and ``LEAF_NAMES`` are the C engine's tables too:
+setup.py reads them from this source (without importing the package) and
+writes ``_tables.h``, so keep them literals.  The C engine tests ranges of
+leaves: conditions come first, the moves and the arm skills are consecutive
+(the generator checks this).
+"""
 
 from __future__ import annotations
 
@@ -9,7 +16,7 @@ from ...bt import CLOSE, FALLBACK, SEQUENCE, parallel_threshold
 CODE_CLOSE, CODE_SEQ, CODE_FB, CODE_PAR = 0, 1, 2, 3
 LEAF_BASE = 10
 
-#: leaf names in code order; the C file's switch statements follow this order
+#: leaf names in code order (the C enum L_<NAME> is generated in this order)
 LEAF_NAMES = (
     # conditions
     "have_block?", "cube0_placed?", "cube1_placed?", "cube2_placed?", "task_done?",

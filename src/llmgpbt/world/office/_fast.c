@@ -1,5 +1,5 @@
 /*
- * The compiled office-world evaluator (office-world.md sections 3-6).
+ * The compiled office-world evaluator (the world of docs/office-world.md).
  *
  * It reproduces the pure-Python reference model (_reference.py with the
  * tick engine bt/_engine.py) exactly: the same SplitMix64 stream, the same
@@ -24,66 +24,14 @@
 #include <stdint.h>
 #include <string.h>
 
-/* ---- codes (must match _codes.py) ------------------------------------ */
-
-enum { CODE_CLOSE = 0, CODE_SEQ = 1, CODE_FB = 2, CODE_PAR = 3, LEAF_BASE = 10 };
-
-enum {
-    /* conditions */
-    L_HAVE_BLOCK, L_CUBE0_PLACED, L_CUBE1_PLACED, L_CUBE2_PLACED, L_TASK_DONE,
-    L_LOCALISED, L_TUCKED, L_TABLE0_VISITED, L_TABLE1_VISITED, L_TABLE2_VISITED,
-    /* actions */
-    L_LOCALISE, L_UP, L_DOWN, L_TUCK, L_STRETCH, L_ALL_UP, L_ALL_DOWN,
-    L_MOVE_PICK0, L_MOVE_PICK1, L_MOVE_PICK2, L_MOVE_PLACE, L_MOVE_PICK_S, L_MOVE_PLACE_S,
-    L_MOVE_RAND_1, L_MOVE_RAND_2, L_MOVE_RAND_3, L_MOVE_RAND_4, L_MOVE_RAND_5,
-    L_MOVE_RAND_6, L_MOVE_RAND_7, L_MOVE_RAND_8, L_MOVE_RAND_9, L_MOVE_SPAWN, L_MOVE_ORIGIN,
-    L_PICK, L_PLACE,
-    N_LEAVES
-};
-#define FIRST_ACTION L_LOCALISE
-#define FIRST_MOVE L_MOVE_PICK0
-#define LAST_MOVE L_MOVE_ORIGIN
-
-static const char *const LEAF_NAMES[N_LEAVES] = {
-    "have_block?", "cube0_placed?", "cube1_placed?", "cube2_placed?", "task_done?",
-    "localised?", "tucked?", "table0_visited?", "table1_visited?", "table2_visited?",
-    "localise", "up", "down", "tuck", "stretch", "all_up", "all_down",
-    "move_pick0", "move_pick1", "move_pick2", "move_place", "move_pick_s", "move_place_s",
-    "move_rand_1", "move_rand_2", "move_rand_3", "move_rand_4", "move_rand_5",
-    "move_rand_6", "move_rand_7", "move_rand_8", "move_rand_9", "move_spawn", "move_origin",
-    "pick", "place",
-};
-
-/* ---- geometry (must match _geometry.py) ------------------------------- */
-
-#define SPAWN_X 2.40
-#define SPAWN_Y (-11.0)
-static const double PICK_POSES[3][2] = {{-1.148, -6.1}, {-2.32, -10.52}, {-0.54, -0.545}};
-#define PLACE_X 2.6009
-#define PLACE_Y (-1.7615)
-#define INIT_EST_X (-0.03343)
-#define INIT_EST_Y (-0.0321)
-static const double CUBE_SPAWNS[3][3] = {
-    {-1.13053, -6.65365, 0.8625},
-    {-2.32, -11.07, 0.865},
-    {-1.086, -0.545, 0.866},
-};
-static const double CUBE_GOAL[3] = {3.1509, -1.7615, 0.8625};
-#define SPEED 0.3
-#define SAFE_EXTRA_PATH 15.0
-#define PICK_REACH 0.8
-
-/* move leaf -> target pose, safe flag (index: leaf - FIRST_MOVE) */
-static const double MOVE_TARGET[LAST_MOVE - FIRST_MOVE + 1][2] = {
-    {-1.148, -6.1}, {-2.32, -10.52}, {-0.54, -0.545}, {2.6009, -1.7615},
-    {-1.148, -6.1}, {2.6009, -1.7615},
-    {-2.0, -9.0}, {-4.0, -9.0}, {2.0, 7.0}, {-4.0, 0.0}, {-3.0, -5.0},
-    {3.0, -10.0}, {-4.0, -12.0}, {-3.0, -2.0}, {4.0, 1.0},
-    {2.40, -11.0}, {0.0, 0.0},
-};
-static const unsigned char MOVE_SAFE[LAST_MOVE - FIRST_MOVE + 1] = {
-    0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
-};
+/* ---- tables ------------------------------------------------------------
+ * The leaf codes and names (_codes.py), the geometry (_geometry.py) and the
+ * episode limits (bt/_engine.py) come from the Python tables: setup.py
+ * writes them into _tables.h before compiling, floats in hexadecimal so the
+ * doubles are identical.  The leaf enum is L_<NAME> (the name upper-cased,
+ * without a condition's '?'), in code order.
+ */
+#include "_tables.h"
 
 enum { HEAD_UP, HEAD_DOWN };
 enum { ARM_STRETCHED, ARM_TUCKED, ARM_UP, ARM_DOWN, ARM_PICK, ARM_PLACE };
@@ -505,7 +453,7 @@ static int action_execute(World *w, int leaf)
 
 /* ---- the compiled tree and the tick engine ----------------------------- */
 
-enum { ST_INVALID = 0, ST_SUCCESS = 1, ST_FAILURE = 2, ST_RUNNING = 3 };
+enum { ST_INVALID = 0, ST_SUCCESS = 1, ST_FAILURE = 2, ST_RUNNING = 3 }; /* the values of bt.Status */
 #define R_NONE 0 /* an action's kept result before it ever started */
 enum { K_SEQ = 0, K_FB = 1, K_PAR = 2, K_COND = 3, K_ACT = 4 };
 
@@ -635,6 +583,9 @@ static inline void halt(Tree *t, int32_t c)
     memset(t->decider + c, 0xFF, (size_t)(e - c) * sizeof(int32_t));
 }
 
+/* The kept-result rule of an action, as bt.KeptAction defines it for the Python engines: ticked while
+ * not RUNNING, the kept result is cleared if the reset condition holds; then a cleared result starts
+ * the skill (RUNNING), a RUNNING one runs it (SUCCESS/FAILURE), a kept SUCCESS/FAILURE is returned. */
 static inline int tick_action(Tree *t, World *w, int32_t i)
 {
     int leaf = t->aux[i];
@@ -722,27 +673,27 @@ static int tick(Tree *t, World *w)
     }
 }
 
-/* One episode (section 6); returns the number of ticks made. */
+/* One episode, ended as bt.tick_episode ends it (the limits from bt/_engine.py); returns the ticks made. */
 static int run_episode(Tree *t, World *w)
 {
     int failures = 0, streak = 0;
     tree_reset(t);
-    for (int k = 1; k <= 60; k++) {
+    for (int k = 1; k <= MAX_TICKS; k++) {
         int s = tick(t, w);
         if (s == ST_FAILURE) {
             failures++;
             streak = 0;
-            if (failures >= 5)
+            if (failures >= MAX_FAILURES)
                 return k;
         } else if (s == ST_SUCCESS) {
             streak++;
-            if (streak >= 2)
+            if (streak >= SUCCESS_STREAK)
                 return k;
         } else {
             streak = 0;
         }
     }
-    return 60;
+    return MAX_TICKS;
 }
 
 static PyObject *episode_tuple(const World *w, int ticks)
@@ -990,7 +941,7 @@ PyMODINIT_FUNC PyInit__fast(void)
         Py_DECREF(names);
         goto fail;
     }
-    if (PyModule_AddIntConstant(m, "LEAF_BASE", LEAF_BASE) < 0 || PyModule_AddIntConstant(m, "MAX_TICKS", 60) < 0)
+    if (PyModule_AddIntConstant(m, "LEAF_BASE", LEAF_BASE) < 0 || PyModule_AddIntConstant(m, "MAX_TICKS", MAX_TICKS) < 0)
         goto fail;
     return m;
 fail:

@@ -1,4 +1,9 @@
-"""Numbers of the office benchmark (office-world.md sections 1, 4)."""
+"""Numbers of the office benchmark: poses, cube positions, speed (docs/office-world.md).
+
+The build reads the tables of this module without importing the package
+(setup.py writes them into the C engine's header ``_tables.h``): keep them
+literals, or built from literals of this module.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Pure-Python reference model of the office world (office-world.md 3-6).
+"""Pure-Python reference model of the office world (its rules: docs/specs.md, "Office world").
 
 It is the readable statement of the benchmark's behaviour; the C evaluator
 (``_office_fast``) is checked against it draw for draw.  Every random draw

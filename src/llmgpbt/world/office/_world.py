@@ -8,10 +8,11 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..._errors import ConfigError, UnknownNameError
-from .._protocol import EpisodeResult, Run
+from .._protocol import EpisodeResult, Reference, Run, World
 from ._catalogue import office_catalogue
 from ._codes import encode
 from ._geometry import CUBE_SPAWNS, PROFILES, FailureProfile
+from ._known import office_reference
 from ._reference import run_reference
 from ._stream import episode_seed
 
@@ -81,8 +82,8 @@ def parse_profile(profile: "str | FailureProfile | Mapping[str, float]") -> tupl
     return name, prof
 
 
-class OfficeWorld:
-    """The benchmark's office pick-and-place world (office-world.md).
+class OfficeWorld(World):
+    """The benchmark's office pick-and-place world (rules: docs/specs.md; decisions: docs/office-world.md).
 
     ``engine`` picks the evaluator: ``"c"`` (compiled, the default when
     built), ``"python"`` (the reference model) or ``"auto"``.
@@ -113,8 +114,7 @@ class OfficeWorld:
             self._cube_sets = ((CUBE_SPAWNS[0],),)
         else:
             self._cube_sets = (CUBE_SPAWNS,)
-        #: every node this world can simulate (wider than the catalogue offered to planners)
-        self.known_nodes = frozenset(office_catalogue(scenario, "all").names)
+        self._known = frozenset(office_catalogue(scenario, "all").names)
         self._probs = self.profile.as_tuple()
         self.options = MappingProxyType(
             {"scenario": scenario, "profile": self.profile_name, "probabilities": dict(zip(
@@ -125,6 +125,21 @@ class OfficeWorld:
     def default_task(self) -> str:
         """The task of the scenario in plain language (the paper's prompts)."""
         return _TASKS[self.scenario]
+
+    @property
+    def known_nodes(self) -> frozenset[str]:
+        """Every node this world can simulate (wider than the catalogue offered to planners)."""
+        return self._known
+
+    def reference(self) -> Reference:
+        """The best known fitness of the scenario and the reference trees (docs/office-world.md)."""
+        return office_reference(self.scenario, self.profile.deterministic)
+
+    def render_top_view(self) -> bytes:
+        """The office seen from above with the scenario's cubes (PNG)."""
+        from ._picture import office_top_view
+
+        return office_top_view(self.scenario)
 
     def __repr__(self) -> str:
         return f"OfficeWorld(scenario={self.scenario}, profile={self.profile_name!r}, skills={self.options['skills']!r})"

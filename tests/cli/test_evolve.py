@@ -1,4 +1,4 @@
-"""``llmgpbt evolve``: summary, errors before work, SIGKILL + --resume."""
+"""``llmgpbt evolve --method paper`` (the paper's GP): summary, errors before work, SIGKILL + --resume."""
 
 import json
 import os
@@ -20,12 +20,12 @@ SRC = str(Path(llmgpbt.__file__).resolve().parents[1])
 
 def cli(*args):
     env = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    return subprocess.Popen([sys.executable, "-m", "llmgpbt", "evolve", *args], env=env,
+    return subprocess.Popen([sys.executable, "-m", "llmgpbt", "evolve", "--method", "paper", *args], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def test_json_summary(tmp_path, capsys):
-    rc = main(["evolve", "--population", "8", "--generations", "6", "--seed", "2", "--json", "--quiet",
+    rc = main(["evolve", "--method", "paper", "--population", "8", "--generations", "6", "--seed", "2", "--json", "--quiet",
                "--out", str(tmp_path)])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0
@@ -38,7 +38,7 @@ def test_init_file(tmp_path, capsys):
     f = tmp_path / "trees.txt"
     f.write_text("# LLM trees\nf( task_done? s( localise up f( have_block? s( tuck move_pick0 ) ) down pick "
                  "move_place place ) )\n\n['s(', 'localise', 'up', ')']\n")
-    assert main(["evolve", "--population", "6", "--generations", "2", "--init", str(f), "--json", "--quiet"]) == 0
+    assert main(["evolve", "--method", "paper", "--population", "6", "--generations", "2", "--init", str(f), "--json", "--quiet"]) == 0
     assert json.loads(capsys.readouterr().out)["best_fitness"] > -15.1
 
 
@@ -52,14 +52,14 @@ def test_init_file(tmp_path, capsys):
     (["--workers", "0"], "workers"),
 ])
 def test_bad_options_exit_2(args, message, capsys):
-    assert main(["evolve", "--generations", "1", *args]) == 2
+    assert main(["evolve", "--method", "paper", "--generations", "1", *args]) == 2
     assert message in capsys.readouterr().err
 
 
 def test_bad_init_line_number(tmp_path, capsys):
     f = tmp_path / "trees.txt"
     f.write_text("s( localise up )\n\ns( localise upp )\n")
-    assert main(["evolve", "--generations", "1", "--init", str(f)]) == 2
+    assert main(["evolve", "--method", "paper", "--generations", "1", "--init", str(f)]) == 2
     err = capsys.readouterr().err
     assert f"{f}:3" in err and "did you mean" in err
 

@@ -1,0 +1,36 @@
+"""The compact table of docs/results.md's exp4 section, from an exp4 report's summary.csv.
+
+    python bench/exp4_table.py results-out/exp4/exp4/summary.csv
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+
+
+def _num(text: str, digits: int = 0) -> str:
+    if text in ("", "nan", "None"):
+        return "-"
+    return f"{float(text):,.{digits}f}"
+
+
+def main(path: str) -> None:
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    print("| case | arm | runs | reached the threshold (runs) | episodes to it: median | episodes to the paper's "
+          "threshold: median | returned tree on 1000 fresh episodes: mean, completed | episodes per run |")
+    print("|---|---|---|---|---|---|---|---|")
+    last = None
+    for r in rows:
+        case = "" if r["panel"] == last else f"{r['panel']} (>= {r['threshold']}; paper {r['paper_threshold']})"
+        last = r["panel"]
+        runs = int(r["runs"])
+        reached = runs - int(r["never_reached"])
+        print(f"| {case} | {r['arm']} | {runs} | {reached} of {runs} | {_num(r['reach_median'])} | "
+              f"{_num(r['paper_reach_median'])} | {_num(r['reeval_mean'], 2)}, {float(r['reeval_completed']):.1%} | "
+              f"{_num(r['episodes_mean'])} |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "results-out/exp4/exp4/summary.csv")
