@@ -2,25 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
+from ..pipeline import Reevaluation, looks_stochastic
+
 __all__ = ["Reevaluation", "reevaluate", "CHECK_STREAM"]
 
-#: second word of the re-evaluation's random stream ``(run seed, CHECK_STREAM)``: apart from the run's own
+#: second word of the reports' re-evaluation stream ``(run seed, CHECK_STREAM)``: apart from the run's own
+#: and from ``llmgpbt evaluate --seed`` (the published reports were made with it)
 CHECK_STREAM = 2024
-
-
-@dataclass(frozen=True)
-class Reevaluation:
-    """A tree's fitness over ``episodes`` fresh episodes: mean, standard deviation, completion rate."""
-
-    episodes: int
-    fitness_mean: float
-    fitness_std: float
-    completed_rate: float
 
 
 def reevaluate(result: dict, episodes: int) -> Reevaluation:
@@ -42,4 +34,4 @@ def _check(world_name: str, scenario: int, profile: str, seed: int, tree: str, e
 
     world = make_world(world_name, scenario=scenario, profile=profile)
     res = Evaluator(world, episodes=episodes)(tuple(tree.split()), np.random.default_rng([seed, CHECK_STREAM]))
-    return Reevaluation(episodes, res.fitness, res.fitness_std, res.completed_rate)
+    return Reevaluation.of(res, seed, looks_stochastic(res))

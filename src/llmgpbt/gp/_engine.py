@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from .._errors import ConfigError
-from ._operators import NodeSet, Tree, crossover, mutate, random_population, select_elite, select_tournament
+from ._operators import NodeSet, TokenTree, crossover, mutate, random_population, select_elite, select_tournament
 from ._options import RunOptions, as_rng
 from ._params import GPParams
 from ._racing import std
@@ -44,7 +44,7 @@ class EvaluationCall:
         self.evaluate = evaluate
         self.seeded = seeded
 
-    def __call__(self, job: tuple[Tree, int]) -> float:
+    def __call__(self, job: tuple[TokenTree, int]) -> float:
         tokens, seed = job
         return float(self.evaluate(tokens, seed) if self.seeded else self.evaluate(tokens))
 
@@ -59,12 +59,12 @@ class EvaluationCall:
 class GPResult:
     """The outcome of a search (:func:`evolve`, or any other method)."""
 
-    best_tree: Tree
+    best_tree: TokenTree
     best_fitness: float
     episodes: int
     generations: int
     seconds: float
-    population: list[Tree]
+    population: list[TokenTree]
     fitness: list[float]
     records: list[dict] = field(repr=False)
     stopped: str = "generations"
@@ -111,10 +111,10 @@ class _Evolution:
         self.files: RunFiles | None = None
         self.checkpoint_every = run.checkpoint_every
         # tree -> fitness; None: simulated before a resume, value recomputed (not counted) when needed
-        self.cache: dict[Tree, float | None] = {}
+        self.cache: dict[TokenTree, float | None] = {}
         self.episodes = 0
         self.records: list[dict] = []
-        self.population: list[Tree] = []
+        self.population: list[TokenTree] = []
         self.fitness: list[float] = []
         self.initial_fitness: list[float] = []
         self.generation = -1
@@ -123,21 +123,21 @@ class _Evolution:
         self.stopped = ""
         self.episodes_to_best = 0
         # the standard deviation of a tree's episodes (episodes_per_tree > 1 only)
-        self.spread: dict[Tree, float] = {}
+        self.spread: dict[TokenTree, float] = {}
         self.distinct_saved: int | None = None
         self.resumed = ""
         self.elapsed_before = 0.0
         self.t0 = time.perf_counter()
         self.eval_base = 0
         self.probabilities = (params.p_change, params.p_add, params.p_delete)
-        self._patience_memo: dict[Tree, bool] = {}
+        self._patience_memo: dict[TokenTree, bool] = {}
 
     # ---------------------------------------------------------- evaluation
-    def _unevaluated(self, trees: Iterable[Tree]) -> tuple[list[Tree], list[Tree]]:
+    def _unevaluated(self, trees: Iterable[TokenTree]) -> tuple[list[TokenTree], list[TokenTree]]:
         """Distinct trees never evaluated, and trees whose value must be recomputed."""
         cache = self.cache
-        new: list[Tree] = []
-        redo: list[Tree] = []
+        new: list[TokenTree] = []
+        redo: list[TokenTree] = []
         seen: set = set()
         for t in trees:
             value = cache.get(t, _MISSING)
@@ -146,7 +146,7 @@ class _Evolution:
                 (new if value is _MISSING else redo).append(t)
         return new, redo
 
-    def evaluate(self, trees: Iterable[Tree]) -> None:
+    def evaluate(self, trees: Iterable[TokenTree]) -> None:
         """Simulate every tree not yet in the cache (once per distinct tree, K episodes each)."""
         new, redo = self._unevaluated(trees)
         todo = new + redo
@@ -172,7 +172,7 @@ class _Evolution:
             self.files.journal((t, None) for t in new)
 
     # ---------------------------------------------------------- one generation
-    def _offspring(self) -> list[Tree]:
+    def _offspring(self) -> list[TokenTree]:
         p, rng, nodes = self.p, self.rng, self.nodes
         pop, fit = self.population, self.fitness
         n = len(pop)
@@ -180,7 +180,7 @@ class _Evolution:
         attempts = p.attempts
         # 1. crossover
         x_idx = select_tournament(fit, min(p.n_crossover, n), rng)
-        x_off: list[Tree] = []
+        x_off: list[TokenTree] = []
         for _ in range(p.crossover_rounds):
             parents = list(x_idx)
             rng.shuffle(parents)
@@ -196,7 +196,7 @@ class _Evolution:
         else:  # the published code's slip: the first part of the population list
             m_idx = list(range(min(p.n_mutation, n)))
         reject = popset.union(x_off)
-        m_off: list[Tree] = []
+        m_off: list[TokenTree] = []
         probs = self.probabilities
         for i in m_idx:
             parent = pop[i]
@@ -206,7 +206,7 @@ class _Evolution:
                     m_off.append(child)
         return x_off + m_off
 
-    def _over_budget(self, trees: Sequence[Tree]) -> bool:
+    def _over_budget(self, trees: Sequence[TokenTree]) -> bool:
         budget = self.run.budget
         if budget is None:
             return False
@@ -238,7 +238,7 @@ class _Evolution:
         return True
 
     # ---------------------------------------------------------- the run
-    def begin(self, trees: list[Tree], evaluated: Mapping[Sequence[str], float] | None) -> None:
+    def begin(self, trees: list[TokenTree], evaluated: Mapping[Sequence[str], float] | None) -> None:
         """A fresh run: the initial population completed, evaluated and recorded (generation 0)."""
         p = self.p
         self.eval_base = self.rng.getrandbits(64)
@@ -424,7 +424,7 @@ def _check_call(params: GPParams | None, evaluate: Any, run: Any) -> GPParams:
     return params
 
 
-def _initial_trees(initial: Sequence[Sequence[str]] | None, params: GPParams, nodes: NodeSet | None) -> list[Tree]:
+def _initial_trees(initial: Sequence[Sequence[str]] | None, params: GPParams, nodes: NodeSet | None) -> list[TokenTree]:
     trees = [tuple(t) for t in (initial or ())]
     if len(trees) > params.population:
         raise ConfigError(f"{len(trees)} initial trees for a population of {params.population}")

@@ -52,7 +52,6 @@ __all__ = [
 
 #: a tree in token form, ``tuple[str, ...]``
 TokenTree = tuple
-Tree = TokenTree  # the former name, still used by the engine module
 
 
 @dataclass(frozen=True)

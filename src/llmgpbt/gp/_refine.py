@@ -33,12 +33,12 @@ import math
 import random
 import time
 from dataclasses import asdict, dataclass
-from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from .._errors import ConfigError
-from ._engine import EvaluationCall, GPResult, tree_seed
+from ._engine import EvaluationCall, GPResult, MapFn, tree_seed
 from ._neighbourhood import neighbours, random_neighbour
-from ._operators import NodeSet, crossover, random_population
+from ._operators import NodeSet, TokenTree, crossover, random_population
 from ._options import RunOptions, as_rng, params_from_dict
 from ._racing import compare, halving_schedule, mean, std
 from ._records import RunFiles
@@ -46,8 +46,6 @@ from ._state import FIELD_CHECKS, check_fields, check_trees
 
 __all__ = ["RefineParams", "refine"]
 
-Tree = tuple
-MapFn = Callable[[Callable[[Any], float], Sequence[Any]], Iterable[float]]
 NOISE_MODES = ("auto", "deterministic", "stochastic")
 
 
@@ -138,39 +136,39 @@ class _Search:
     def __init__(self, p: RefineParams, nodes: NodeSet, call: EvaluationCall, map_fn: MapFn, budget: int) -> None:
         self.p, self.nodes, self.call, self.map = p, nodes, call, map_fn
         self.budget = budget
-        self.values: dict[Tree, list[float]] = {}
-        self._stats: dict[Tree, tuple[float, float, int]] = {}
-        self.born: dict[Tree, int] = {}
-        self.elite: dict[Tree, None] = {}
+        self.values: dict[TokenTree, list[float]] = {}
+        self._stats: dict[TokenTree, tuple[float, float, int]] = {}
+        self.born: dict[TokenTree, int] = {}
+        self.elite: dict[TokenTree, None] = {}
         self.episodes = 0
         self.rng = random.Random()
         self.eval_base = 0
         self.iteration = 0
         self.noisy = p.noise != "deterministic"
         self.noise_seen = p.noise == "stochastic"
-        self.cur: Tree = ()
+        self.cur: TokenTree = ()
         self.level = -math.inf
-        self.visited: dict[Tree, None] = {}
+        self.visited: dict[TokenTree, None] = {}
         self.neutral_steps = 0
         self.scan_seed = 0
         self.scan_pos = 0
         self.scan_group = 0
-        self._scan: Iterator[tuple[int, Tree]] | None = None
+        self._scan: Iterator[tuple[int, TokenTree]] | None = None
         self.best_key = -math.inf  # rank of the best tree when it last got better
         self.best_since = 0  # episodes spent then
         self.phase = "search"
-        self.contenders: list[Tree] = []
+        self.contenders: list[TokenTree] = []
         self.final_round = 0
         self.stopped = ""
         self.initial_fitness: list[float] = []
         self.kicks = 0
-        self.seeds: list[Tree] = []  # the initial trees: partners and restart points that keep their variety
-        self.optima: list[Tree] = []  # distinct local optima met (the best ``elite``): crossover partners
-        self.patience_if: Callable[[Tree], bool] | None = None
-        self._patience_memo: dict[Tree, bool] = {}
+        self.seeds: list[TokenTree] = []  # the initial trees: partners and restart points that keep their variety
+        self.optima: list[TokenTree] = []  # distinct local optima met (the best ``elite``): crossover partners
+        self.patience_if: Callable[[TokenTree], bool] | None = None
+        self._patience_memo: dict[TokenTree, bool] = {}
 
     # ---------------------------------------------------------- values
-    def stats(self, t: Tree) -> tuple[float, float, int]:
+    def stats(self, t: TokenTree) -> tuple[float, float, int]:
         """(mean, standard deviation, episodes) of a tree, memoised until it gets another episode."""
         got = self._stats.get(t)
         if got is None:
@@ -178,7 +176,7 @@ class _Search:
             got = self._stats[t] = (mean(vals), std(vals), len(vals))
         return got
 
-    def value(self, t: Tree) -> float:
+    def value(self, t: TokenTree) -> float:
         return self.stats(t)[0]
 
     def spread(self) -> float:
@@ -188,14 +186,14 @@ class _Search:
         _, s, n = self.stats(self.cur)
         return s if n >= 2 else self.p.tie
 
-    def key(self, t: Tree) -> float:
+    def key(self, t: TokenTree) -> float:
         """Rank of a tree: its mean, less ``confidence`` standard errors unless the world is declared deterministic."""
         m, s, n = self.stats(t)
         if not self.noisy:
             return m
         return m - self.p.confidence * (s if n >= 2 else self.spread()) / math.sqrt(n)
 
-    def best_tree(self) -> Tree:
+    def best_tree(self) -> TokenTree:
         pool = list(self.elite) + ([self.cur] if self.cur in self.values else [])
         return max(pool, key=self.key)
 
@@ -205,9 +203,9 @@ class _Search:
             return self.budget
         return self.budget - min(self.p.final_cost(), self.budget // 5)
 
-    def evaluate(self, requests: Sequence[tuple[Tree, int]]) -> None:
+    def evaluate(self, requests: Sequence[tuple[TokenTree, int]]) -> None:
         """Run ``count`` more episodes of each tree (episode k of a tree has seed ``tree_seed(base, tree, k)``)."""
-        jobs: list[tuple[Tree, int]] = []
+        jobs: list[tuple[TokenTree, int]] = []
         for t, count in requests:
             n = len(self.values.get(t, ()))
             jobs.extend((t, tree_seed(self.eval_base, t, k)) for k in range(n, n + count))
@@ -229,7 +227,7 @@ class _Search:
         if short:
             raise _Budget()
 
-    def remember(self, t: Tree) -> None:
+    def remember(self, t: TokenTree) -> None:
         """Keep ``t`` among the elite (the best ``elite`` trees by :meth:`key`)."""
         self.elite[t] = None
         if len(self.elite) > self.p.elite:
@@ -243,13 +241,13 @@ class _Search:
         self.scan_group = 0
         self._scan = None
 
-    def next_batch(self) -> list[Tree]:
+    def next_batch(self) -> list[TokenTree]:
         """The next neighbours of the current tree, up to ``batch`` not evaluated yet (cached ones ride along)."""
         if self._scan is None:
             self._scan = neighbours(self.cur, self.nodes, random.Random(self.scan_seed))
             for _ in range(self.scan_pos):
                 next(self._scan, None)
-        out: list[Tree] = []
+        out: list[TokenTree] = []
         new = 0
         for g, t in self._scan:
             self.scan_pos += 1
@@ -261,7 +259,7 @@ class _Search:
                     break
         return out
 
-    def move_to(self, t: Tree, improved: bool) -> None:
+    def move_to(self, t: TokenTree, improved: bool) -> None:
         self.cur = t
         self.probe(t)
         if improved:
@@ -273,7 +271,7 @@ class _Search:
             self.neutral_steps += 1
         self.new_scan()
 
-    def probe(self, t: Tree) -> None:
+    def probe(self, t: TokenTree) -> None:
         """More episodes of each new current tree: its spread is the noise its challengers are judged against.
 
         Two episodes while no tree has shown noise; once one has (two episodes
@@ -290,7 +288,7 @@ class _Search:
             vals = self.values[t]
             self.noise_seen = max(vals) - min(vals) > self.p.tie
 
-    def pick(self, batch: Sequence[Tree]) -> None:
+    def pick(self, batch: Sequence[TokenTree]) -> None:
         """Deterministic step: the best improvement of the batch, else a neutral move."""
         half = self.p.tie / 2
         better = [t for t in batch if self.value(t) > self.level + half]
@@ -303,7 +301,7 @@ class _Search:
         """How much worse than the level a neutral move may be: ``tie``, or ``drift`` of the level's size."""
         return max(self.p.tie, self.p.drift * abs(self.level)) if math.isfinite(self.level) else self.p.tie
 
-    def neutral_move(self, batch: Sequence[Tree]) -> None:
+    def neutral_move(self, batch: Sequence[TokenTree]) -> None:
         """Step onto a neighbour as good as the level (within ``tie``), once the shrinking edits are all seen."""
         if self.neutral_steps >= self.p.neutral or self.scan_group == 0:
             return
@@ -312,7 +310,7 @@ class _Search:
                 self.move_to(t, False)
                 return
 
-    def race(self, c: Tree) -> bool:
+    def race(self, c: TokenTree) -> bool:
         """Challenger ``c`` against the current tree: episodes for both until their means differ surely."""
         p, inc = self.p, self.cur
         while True:
@@ -332,7 +330,7 @@ class _Search:
             grow_inc = max(0, min(target, p.incumbent_episodes) - len(self.values[inc]))
             self.evaluate([(c, target - nc), (inc, grow_inc)])
 
-    def pick_noisy(self, batch: Sequence[Tree]) -> None:
+    def pick_noisy(self, batch: Sequence[TokenTree]) -> None:
         """Stochastic step: neighbours whose first episodes beat the current mean race it, best first."""
         here = self.value(self.cur) + self.p.tie / 2
         promising = sorted((t for t in batch if t not in self.visited and self.value(t) > here),
@@ -345,7 +343,7 @@ class _Search:
         self.neutral_move(batch)
 
     # ---------------------------------------------------------- perturbation
-    def perturbed(self, home: Tree) -> Tree:
+    def perturbed(self, home: TokenTree) -> TokenTree:
         """A restart point: a crossover of the best tree with an elite or initial tree, such a tree edited,
         or random edits of the best tree."""
         rng, nodes = self.rng, self.nodes
@@ -382,13 +380,13 @@ class _Search:
         self.neutral_steps = 0
         self.new_scan()
 
-    def keep_optimum(self, t: Tree) -> None:
+    def keep_optimum(self, t: TokenTree) -> None:
         """Remember a local optimum (distinct trees, the best ``elite`` of them by :meth:`key`)."""
         if t in self.values and t not in self.optima:
             self.optima.append(t)
             self.optima = sorted(self.optima, key=self.key, reverse=True)[:self.p.elite]
 
-    def _patience_ok(self, best: Tree) -> bool:
+    def _patience_ok(self, best: TokenTree) -> bool:
         if self.patience_if is None:
             return True
         if best not in self._patience_memo:
@@ -424,7 +422,7 @@ class _Search:
         else:
             self.contenders = self.contenders[:rounds[self.final_round][0]]
 
-    def returned(self) -> Tree:
+    def returned(self) -> TokenTree:
         """The tree the run returns: the final race's winner, else the best tree."""
         if self.contenders:
             return self.contenders[0] if self.phase == "done" else max(self.contenders, key=self.key)
@@ -472,7 +470,7 @@ class _Search:
         self.phase = "done"
 
     # ---------------------------------------------------------- start, records, state
-    def start(self, trees: list[Tree], evaluated: Mapping[Sequence[str], float] | None) -> None:
+    def start(self, trees: list[TokenTree], evaluated: Mapping[Sequence[str], float] | None) -> None:
         p = self.p
         self.eval_base = self.rng.getrandbits(64)
         if len(trees) < p.population:
@@ -571,7 +569,7 @@ class _Search:
                         best_std=std(vals))
 
 
-def _tree_of(text: str) -> Tree:
+def _tree_of(text: str) -> TokenTree:
     return tuple(text.split(" ")) if text else ()
 
 
@@ -611,7 +609,7 @@ def _check_state(state: Any, where: str, nodes: NodeSet) -> None:
 
 
 def _check_arguments(initial: Sequence[Sequence[str]] | None, evaluate: Any, params: Any, nodes: Any,
-                     run: Any) -> list[Tree]:
+                     run: Any) -> list[TokenTree]:
     if not isinstance(params, RefineParams):
         raise ConfigError(f"params must be a RefineParams, not {type(params).__name__}")
     if not isinstance(run, RunOptions):
@@ -671,7 +669,7 @@ def refine(initial: Sequence[Sequence[str]] | None, evaluate: Callable[..., floa
             files.close()
 
 
-def _drive(search: _Search, files: RunFiles | None, run: RunOptions, run_settings: dict, trees: list[Tree],
+def _drive(search: _Search, files: RunFiles | None, run: RunOptions, run_settings: dict, trees: list[TokenTree],
            seed: int | None) -> GPResult:
     t0, before = time.perf_counter(), 0.0
     records: list[dict] = []

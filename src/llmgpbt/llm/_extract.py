@@ -157,7 +157,7 @@ def _checked(tokens: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def _tokenize(body: str, form: str | None = None) -> tuple[str, ...]:
-    """bt's tokenizers, with nesting bounded (the functional reader is recursive)."""
+    """bt's tokenizers, with nesting bounded by the extractor's stricter :data:`MAX_DEPTH` (a ``too_deep`` problem)."""
     if form is None:
         form = _form_of(body)
     if form == "functional" and body.count("(") > MAX_DEPTH:
@@ -166,14 +166,11 @@ def _tokenize(body: str, form: str | None = None) -> tuple[str, ...]:
             depth += (c == "(") - (c == ")")
             if depth > MAX_DEPTH:
                 raise _too_deep()
-    try:
-        if form == "list":
-            return _checked(tokenize_list(body))
-        if form == "functional":
-            return _checked(tokenize_functional(body))
-        return _checked(tokenize(body) if body.lstrip().startswith("[") else tokenize_compact(body))
-    except RecursionError:
-        raise _too_deep() from None
+    if form == "list":
+        return _checked(tokenize_list(body))
+    if form == "functional":
+        return _checked(tokenize_functional(body))
+    return _checked(tokenize(body) if body.lstrip().startswith("[") else tokenize_compact(body))
 
 
 def _read(form: str, body: str) -> tuple[str, ...]:
