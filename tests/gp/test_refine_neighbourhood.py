@@ -12,6 +12,7 @@ from llmgpbt.gp._neighbourhood import (
     exchange_subtrees,
     factor_leaf,
     hoist_leaf,
+    inline_alternatives,
     insert_leaf,
     lift_condition,
     merge_guards,
@@ -32,8 +33,8 @@ from llmgpbt.gp._neighbourhood import (
 )
 
 NODES = NodeSet(("a", "b", "c", "up"), ("x?", "y?"))
-OPERATORS = ("delete", "unwrap", "replace", "insert", "move", "hoist", "factor", "swap", "exchange", "lift", "merge",
-             "wrap", "pair", "rotate", "reassign", "chain")
+OPERATORS = ("delete", "unwrap", "replace", "insert", "move", "hoist", "factor", "inline", "swap", "exchange", "lift",
+             "merge", "wrap", "pair", "rotate", "reassign", "chain")
 
 
 @st.composite
@@ -136,6 +137,23 @@ def test_factor_takes_a_common_last_or_first_leaf_out_of_branches():
     assert factor_leaf(tree, NODES, (1,), "c", True) == t("s( up f( s( x? a ) s( y? b ) ) c )")
     assert factor_leaf(t("f( s( a x? b ) s( a y? c ) )"), NODES, (), "a", False) == t("s( a f( s( x? b ) s( y? c ) ) )")
     assert factor_leaf(tree, NODES, (1,), "a", True) is None  # only one branch ends with it
+
+
+def test_inline_moves_the_alternatives_to_where_a_condition_fails():
+    tree = t("f( s( a x? b ) s( y? c ) up )")
+    assert inline_alternatives(tree, NODES, (0,), 1, 3) == t("s( a f( x? s( y? c ) up ) b )")
+    assert inline_alternatives(tree, NODES, (0,), 1, 2) == t("f( s( a f( x? s( y? c ) ) b ) up )")
+    assert inline_alternatives(tree, NODES, (0,), 0, 3) is None  # not a condition
+    assert inline_alternatives(tree, NODES, (1,), 0, 2) is None  # nothing after the last branch
+    assert inline_alternatives(t("s( f( x? a ) b )"), NODES, (0,), 0, 1) is None  # not a sequence in a fallback
+
+
+def test_inline_then_factor_is_one_compound_neighbour():
+    # the office's "place if holding, else fetch" fallback becomes one sequence with the shared step once
+    tree = t("f( s( up x? a ) s( y? b c ) s( b c ) )")
+    move = ("chain", ("inline", (0,), 1, 3), ("factor", (1,), "c", True))
+    assert apply_move(tree, NODES, move) == t("s( up f( x? s( y? b ) b ) c a )")
+    assert t("s( up f( x? s( y? b ) b ) c a )") in {n for _, n in neighbours(tree, NODES, random.Random(0))}
 
 
 def test_exchange_swaps_two_subtrees_anywhere():

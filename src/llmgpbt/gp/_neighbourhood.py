@@ -49,6 +49,9 @@ Nested = Union[str, tuple]  # a leaf name, or (kind, (children...))
 Path = tuple  # child indices from the root
 Move = tuple  # (operator name, *arguments): a description of one edit
 SEQ, FAL, CLOSE = "s(", "f(", ")"
+# the neighbourhood's groups of edits, in the order a scan tries them (see :func:`neighbours`)
+GROUPS = ("shrinking", "size-keeping", "exchanges", "growing", "grafts", "compound")
+LAST_GROUP = len(GROUPS) - 1
 
 
 # ---------------------------------------------------------------- nested form
@@ -318,6 +321,27 @@ def factor_leaf(tree: Sequence[str], nodes: NodeSet, path: Path, leaf: str, last
     return _finish(_replace(root, path, (SEQ, (new, leaf) if last else (leaf, new))), nodes, tree)
 
 
+def inline_alternatives(tree: Sequence[str], nodes: NodeSet, path: Path, k: int, stop: int
+                        ) -> tuple[str, ...] | None:
+    """The alternatives after a sequence in its fallback (children up to ``stop``) moved to where the sequence's
+    condition ``k`` fails: ``f( s( a c? b ) d e )`` becomes ``s( a f( c? d e ) b )`` (``d``, ``e`` run
+    where ``c?`` fails, and the sequence goes on after them instead of waiting for the next tick)."""
+    if not path:
+        return None
+    root = to_nested(tree)
+    parent, seq = _get(root, path[:-1]), _get(root, path)
+    i = path[-1]
+    if (isinstance(seq, str) or seq[0] != SEQ or parent[0] != FAL or not i + 1 < stop <= len(parent[1])
+            or not 0 <= k < len(seq[1])):
+        return None
+    c = seq[1][k]
+    if not isinstance(c, str) or not c.endswith("?"):
+        return None
+    new_seq = (SEQ, (*seq[1][:k], (FAL, (c, *parent[1][i + 1:stop])), *seq[1][k + 1:]))
+    new = (FAL, (*parent[1][:i], new_seq, *parent[1][stop:]))
+    return _finish(_replace(root, path[:-1], new), nodes, tree)
+
+
 def lift_condition(tree: Sequence[str], nodes: NodeSet, path: Path, ancestor: Path) -> tuple[str, ...] | None:
     """Take the condition at ``path`` out and let it guard ``ancestor`` instead (``f( c? ancestor )`` in a
     sequence, or at the root): a check of the goal moved up to where it stops the whole tree."""
@@ -395,7 +419,7 @@ def chain(tree: Sequence[str], nodes: NodeSet, first: Move, second: Move) -> tup
 
 _OPERATORS = {
     "delete": delete_subtree, "unwrap": unwrap_node, "replace": replace_node, "insert": insert_leaf,
-    "move": move_subtree, "hoist": hoist_leaf, "factor": factor_leaf, "swap": swap_siblings,
+    "move": move_subtree, "hoist": hoist_leaf, "factor": factor_leaf, "inline": inline_alternatives, "swap": swap_siblings,
     "exchange": exchange_subtrees, "lift": lift_condition, "merge": merge_guards, "wrap": wrap_children,
     "pair": pair_leaf, "rotate": rotate_leaves, "reassign": reassign,
     "chain": chain,
@@ -435,6 +459,20 @@ def _factors(root: Nested) -> list[Move]:
         for last, end in ((True, -1), (False, 0)):
             ends = [c[1][end] for c in node[1] if not isinstance(c, str) and isinstance(c[1][end], str)]
             out.extend(("factor", path, x, last) for x in sorted(set(ends)) if ends.count(x) >= 2)
+    return out
+
+
+def _inlines(root: Nested) -> list[Move]:
+    out: list[Move] = []
+    for path, node in _paths(root):
+        if isinstance(node, str) or node[0] != FAL:
+            continue
+        kids = node[1]
+        for i, seq in enumerate(kids[:-1]):
+            if isinstance(seq, str) or seq[0] != SEQ:
+                continue
+            out.extend(("inline", path + (i,), k, stop) for k, c in enumerate(seq[1])
+                       if isinstance(c, str) and c.endswith("?") for stop in range(i + 2, len(kids) + 1))
     return out
 
 
@@ -479,12 +517,14 @@ def _same_size(root: Nested, nodes: NodeSet) -> list[Move]:
     return out
 
 
-def _exchanges(root: Nested, nodes: NodeSet) -> list[Move]:
+def _exchanges(tree: Sequence[str], root: Nested, nodes: NodeSet) -> list[Move]:
     """Two subtrees of different branches exchanged (siblings: "swap" and "move" cover them); a condition
-    lifted to guard an ancestor; two neighbouring guards of one condition merged."""
+    lifted to guard an ancestor; two neighbouring guards of one condition merged; alternatives inlined under a
+    condition and their common leaf factored out; two conditions and two actions exchanged at once."""
     every = [p for p, _ in _paths(root) if p]
-    return [("exchange", a, b) for i, a in enumerate(every) for b in every[i + 1:]
-            if b[:len(a)] != a and a[:-1] != b[:-1]] + _lifts_and_merges(root)
+    return ([("exchange", a, b) for i, a in enumerate(every) for b in every[i + 1:]
+             if b[:len(a)] != a and a[:-1] != b[:-1]] + _lifts_and_merges(root)
+            + _inline_factors(tree, root, nodes) + _reassigns(root))
 
 
 def _growing(root: Nested, nodes: NodeSet) -> list[Move]:
@@ -521,18 +561,24 @@ def _merges_apart(root: Nested) -> list[Move]:
             if not isinstance(node[1][i], str) and not isinstance(node[1][j], str) and (j > i + 1 or later)]
 
 
+def _reassigns(root: Nested) -> list[Move]:
+    """Two conditions and two actions exchanged at once: which step follows which check."""
+    leaves = [p for p, n in _paths(root) if isinstance(n, str) and p]
+    sorts = [[p for p in leaves if _get(root, p).endswith("?") == cond] for cond in (False, True)]
+    swaps = [[(a, b) for i, a in enumerate(g) for b in g[i + 1:] if _get(root, a) != _get(root, b)] for g in sorts]
+    return [("reassign", *s, *t) for s in swaps[1] for t in swaps[0]]
+
+
 def _compound(tree: Sequence[str], root: Nested, nodes: NodeSet) -> list[Move]:
     """Edits of two or three coordinated changes, each worse alone: three leaves of one sort (actions, or
-    conditions) rotated; two conditions and two actions exchanged at once; two guards of one condition merged across their siblings; a condition lifted to guard
-    an ancestor and then two guards merged."""
+    conditions) rotated; two guards of one condition merged across their siblings; a condition lifted to
+    guard an ancestor and then two guards merged."""
     out: list[Move] = _merges_apart(root)
     leaves = [p for p, n in _paths(root) if isinstance(n, str) and p]
     sorts = [[p for p in leaves if _get(root, p).endswith("?") == cond] for cond in (False, True)]
     for group in sorts:
         out.extend(("rotate", *order) for i, a in enumerate(group) for j, b in enumerate(group[i + 1:], i + 1)
                    for c in group[j + 1:] for order in ((a, b, c), (a, c, b)))
-    swaps = [[(a, b) for i, a in enumerate(g) for b in g[i + 1:] if _get(root, a) != _get(root, b)] for g in sorts]
-    out.extend(("reassign", *s, *t) for s in swaps[1] for t in swaps[0])
     for lift in (m for m in _lifts_and_merges(root) if m[0] == "lift"):
         mid = apply_move(tree, nodes, lift)
         if mid is not None:
@@ -541,10 +587,21 @@ def _compound(tree: Sequence[str], root: Nested, nodes: NodeSet) -> list[Move]:
     return out
 
 
+def _inline_factors(tree: Sequence[str], root: Nested, nodes: NodeSet) -> list[Move]:
+    """Alternatives moved under a sequence's condition, then their common first or last leaf factored out."""
+    out: list[Move] = []
+    for inline in _inlines(root):
+        mid = apply_move(tree, nodes, inline)
+        if mid is not None:
+            out.extend(("chain", inline, m) for m in _factors(to_nested(mid)))
+    return out
+
+
 def _groups(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> list[list[Move]]:
     root = to_nested(tree)
-    groups = [_shrinking(root, nodes), _same_size(root, nodes), _exchanges(root, nodes), _growing(root, nodes),
-              _grafting(root, nodes), _compound(tree, root, nodes)]
+    groups = [_shrinking(root, nodes), _same_size(root, nodes), _exchanges(tree, root, nodes),
+              _growing(root, nodes), _grafting(root, nodes), _compound(tree, root, nodes)]
+
     for group in groups:
         rng.shuffle(group)
     return groups
@@ -559,8 +616,9 @@ def moves(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> list[Move]
 def neighbours(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> Iterator[tuple[int, tuple[str, ...]]]:
     """(group, tree) for the distinct valid trees one edit away, in the order of :func:`moves`.
 
-    ``group`` is 0 for shrinking edits, 1 for size-keeping ones, 2 for exchanges of two subtrees, 3 for
-    growing edits, 4 for two-action grafts, 5 for compound edits (:func:`rotate_leaves`, merges across
+    ``group`` is the index in :data:`GROUPS`: 0 for shrinking edits, 1 for size-keeping ones, 2 for
+    exchanges (of two subtrees; lifts and merges of guards; :func:`reassign`; an inline followed by a factor),
+    3 for growing edits, 4 for two-action grafts, 5 for compound edits (:func:`rotate_leaves`, merges across
     siblings, a lift followed by a merge).
     """
     seen = {tuple(tree)}

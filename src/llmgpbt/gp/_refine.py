@@ -37,7 +37,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from .._errors import ConfigError
 from ._engine import EvaluationCall, GPResult, MapFn, tree_seed
-from ._neighbourhood import neighbours, random_neighbour
+from ._neighbourhood import LAST_GROUP, neighbours, random_neighbour
 from ._operators import NodeSet, TokenTree, crossover, random_population
 from ._options import RunOptions, as_rng, params_from_dict
 from ._racing import compare, halving_schedule, mean, std
@@ -60,9 +60,12 @@ class RefineParams:
     neutral move may lose up to ``max(tie, drift * |level|)`` against the
     level of the last improvement (default 0: ``tie``); ``neutral``: neutral
     moves in a row before the local search stops walking; ``kick``: random
-    edits of a perturbation; ``restarts``: after the first local optima, a
-    local search from each of the next best initial trees (as they are),
-    this many; ``patience``: episodes without a better best tree (and at
+    edits of a perturbation; ``restarts``: after the first local search, one
+    from each of the next best initial trees (as they are), this many;
+    ``survey``: the last neighbourhood group these first local searches
+    scan (0 shrinking, 1 size-keeping, 2 exchanges, ... 5 compound edits),
+    the deep search from the best tree they found scans all; ``patience``:
+    episodes without a better best tree (and at
     least as many as the best took to find) before the search counts as
     converged; ``noise``: ``auto`` (statistical comparisons, final race once
     noise was seen), ``deterministic`` (one episode per tree) or
@@ -83,6 +86,7 @@ class RefineParams:
     neutral: int = 40
     kick: int = 2
     restarts: int = 3
+    survey: int = 2
     patience: int = 10_000
     noise: str = "auto"
     confidence: float = 2.0
@@ -102,6 +106,8 @@ class RefineParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 problems.append(f"{name} must be a whole number >= {low}, not {value!r}")
+        if isinstance(self.survey, bool) or not isinstance(self.survey, int) or not 0 <= self.survey <= LAST_GROUP:
+            problems.append(f"survey must be a neighbourhood group 0-{LAST_GROUP}, not {self.survey!r}")
         for name in ("tie", "drift", "confidence"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < math.inf:
@@ -153,6 +159,7 @@ class _Search:
         self.scan_seed = 0
         self.scan_pos = 0
         self.scan_group = 0
+        self.scan_from = 0  # after a neutral move: groups 1 .. scan_from - 1 are skipped (seen on its equal)
         self._scan: Iterator[tuple[int, TokenTree]] | None = None
         self.best_key = -math.inf  # rank of the best tree when it last got better
         self.best_since = 0  # episodes spent then
@@ -239,6 +246,7 @@ class _Search:
         self.scan_seed = self.rng.getrandbits(64)
         self.scan_pos = 0
         self.scan_group = 0
+        self.scan_from = 0
         self._scan = None
 
     def next_batch(self) -> list[TokenTree]:
@@ -249,8 +257,13 @@ class _Search:
                 next(self._scan, None)
         out: list[TokenTree] = []
         new = 0
+        depth = self.depth()
         for g, t in self._scan:
+            if g > depth:
+                break
             self.scan_pos += 1
+            if 0 < g < self.scan_from:
+                continue
             self.scan_group = g
             out.append(t)
             if t not in self.values:
@@ -259,17 +272,29 @@ class _Search:
                     break
         return out
 
+    def surveys(self) -> int:
+        """Local searches from the next best initial trees (``restarts``, at most) before the deep search."""
+        return min(self.p.restarts, len(self.seeds) - 1)
+
+    def depth(self) -> int:
+        """The last neighbourhood group the current local search scans: ``survey`` while surveying."""
+        return self.p.survey if self.kicks <= self.surveys() and self.surveys() > 0 else LAST_GROUP
+
     def move_to(self, t: TokenTree, improved: bool) -> None:
         self.cur = t
         self.probe(t)
+        group = self.scan_group
+        self.new_scan()
         if improved:
             self.level = self.value(t)
             self.visited = {t: None}
             self.neutral_steps = 0
         else:
+            # an equal tree: the size-keeping and later groups its equal exhausted are not scanned again
+            # (the shrinking edits are: they are few, and an equal tree often has a smaller neighbour)
             self.visited[t] = None
             self.neutral_steps += 1
-        self.new_scan()
+            self.scan_from = group
 
     def probe(self, t: TokenTree) -> None:
         """More episodes of each new current tree: its spread is the noise its challengers are judged against.
@@ -367,8 +392,10 @@ class _Search:
         self.kicks += 1
         self.keep_optimum(self.cur)
         ranked = sorted(self.seeds, key=self.value, reverse=True)
-        if self.kicks <= min(self.p.restarts, len(ranked) - 1):
+        if self.kicks <= self.surveys():
             t = ranked[self.kicks]
+        elif self.kicks == self.surveys() + 1 and self.surveys() > 0:
+            t = self.best_tree()  # the surveys are done: the deep search starts from the best tree found
         else:
             t = self.perturbed(self.best_tree())
         if t not in self.values:
@@ -522,7 +549,7 @@ class _Search:
                 "population": [list(t) for t in self.elite], "cur": " ".join(self.cur),
                 "level": self.level, "visited": [" ".join(t) for t in self.visited],
                 "neutral_steps": self.neutral_steps, "scan_seed": self.scan_seed, "scan_pos": self.scan_pos,
-                "scan_group": self.scan_group,
+                "scan_group": self.scan_group, "scan_from": self.scan_from,
                 "best_key": self.best_key, "best_since": self.best_since, "phase": self.phase,
                 "noise_seen": self.noise_seen, "kicks": self.kicks,
                 "contenders": [" ".join(t) for t in self.contenders], "seeds": [" ".join(t) for t in self.seeds],
@@ -543,7 +570,7 @@ class _Search:
         self.visited = {tree(s): None for s in state["visited"]}
         self.neutral_steps = state["neutral_steps"]
         self.scan_seed, self.scan_pos = state["scan_seed"], state["scan_pos"]
-        self._scan, self.scan_group = None, state["scan_group"]
+        self._scan, self.scan_group, self.scan_from = None, state["scan_group"], state["scan_from"]
         self.best_key, self.best_since = float(state["best_key"]), state["best_since"]
         self.noise_seen = state["noise_seen"]
         self.kicks = state["kicks"]
@@ -577,6 +604,7 @@ def _tree_of(text: str) -> TokenTree:
 _STATE_FIELDS = {"method": "text", "iteration": "count", "rng": "rng", "eval_base": "count", "episodes": "count",
                  "budget": "count", "population": "tree list", "cur": "text", "level": "number",
                  "neutral_steps": "count", "scan_seed": "count", "scan_pos": "count", "scan_group": "count",
+                 "scan_from": "count",
                  "best_key": "number", "best_since": "count", "kicks": "count", "phase": "text", "final_round": "count",
                  "stopped": "text", "seconds": "seconds", "initial_fitness": "fitness list",
                  "checkpoint_every": "count"}
