@@ -81,7 +81,7 @@ def one_run(name: str, case: Case, seed: int) -> dict:
         threshold = ref - max(0.15, 0.01 * abs(ref))
     t0 = time.perf_counter()
     initial, known, filter_episodes, rng = initial_trees(case, fitness, seed)
-    run = RunOptions(evaluated=known, patience_if=lambda t: fitness.score(t, 0)[1])
+    run = RunOptions(evaluated=known, patience_if=fitness.completes)
     res = refine(initial, fitness, params=RefineParams(), rng=rng.getrandbits(64), nodes=fitness.nodes, run=run)
     seconds = time.perf_counter() - t0
     reached = next((filter_episodes + r["episodes"] for r in res.records if r["best_fitness"] >= threshold), None)

@@ -133,3 +133,10 @@ def test_summary_counts_agree_on_stderr_in_the_summary_and_in_the_run_folder(tmp
                                                                   "duplicates", "filled")]
     assert json.loads((out / "candidates.json").read_text())["counts"] == c
     assert json.loads((out / "summary.json").read_text())["llm"] == c
+
+
+def test_completes_is_the_task_check_refine_converges_on():
+    fitness = WorldFitness("office", {"scenario": 1})
+    assert fitness.completes(tuple(GOOD.split()))
+    assert not fitness.completes(("localise",))
+    assert fitness.completes(tuple(GOOD.split())) == fitness.score(tuple(GOOD.split()), 0)[1]

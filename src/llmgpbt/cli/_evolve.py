@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
                           budget=args.episode_budget, title=title, log=_log(args),
                           # refine counts as converged only once its best tree does the task (as in plan); the
                           # paper's --patience keeps its published meaning
-                          patience_if=None if args.method == "paper" else (lambda tree: fitness.score(tree, 0)[1]))
+                          patience_if=None if args.method == "paper" else fitness.completes)
     try:
         result = search(args.method, initial, fitness, nodes=fitness.nodes, rng=args.seed, params=params,
                         map=pool, run=run_opts)

@@ -85,8 +85,11 @@ def _random_start(spec: RunSpec, run_dir: Path) -> dict:
     gp_dir = run_dir / "gp"
     resume, force = _resume_or_force(gp_dir)
     params = _search_params(spec)
+    # as ``llmgpbt evolve`` runs them: the refinement search converges only on a tree that does the task,
+    # the paper's GP keeps its published stopping rule
     run = RunOptions(out=str(gp_dir), checkpoint_every=CHECKPOINT_EVERY, resume=resume, force=force,
-                     budget=spec.budget, settings={"world": spec.world, "world_options": options})
+                     budget=spec.budget, settings={"world": spec.world, "world_options": options},
+                     patience_if=None if spec.search == "paper" else fitness.completes)
     res = search(spec.search, None, fitness, nodes=fitness.nodes, rng=spec.seed, params=params, run=run)
     curve = [(r["episodes"], r["best_fitness"]) for r in res.records]
     best = tuple(res.best_tree)

@@ -56,3 +56,9 @@ class WorldFitness:
     def score(self, tokens: Sequence[str], seed: int) -> tuple[float, bool]:
         """(fitness, completed) of the same evaluation."""
         return self._score(tokens, seed)
+
+    def completes(self, tokens: Sequence[str]) -> bool:
+        """Whether ``tokens`` does the task (in the episode of seed 0): the refinement search of ``plan``,
+        ``llmgpbt evolve`` and the experiments counts as converged only on such a best tree
+        (``RunOptions.patience_if``)."""
+        return self._score(tokens, 0)[1]

@@ -290,7 +290,7 @@ def _run_options(config: PlanConfig, folder: RunFolder | None, fitness: WorldFit
                       force=(force or (folder is not None and folder.resume)) and not resume, progress=progress,
                       evaluated=known, budget=budget, settings=settings, log=log,
                       # an interactive run stops early only once its best tree does the task
-                      patience_if=lambda tree: fitness.score(tree, 0)[1])
+                      patience_if=fitness.completes)
 
 
 def plan(world_name: str, world_options: Mapping[str, Any], task: str, provider: Any, config: PlanConfig = PlanConfig(),
