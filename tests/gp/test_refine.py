@@ -241,3 +241,57 @@ def test_the_local_optima_archive_is_checkpointed_and_optional_in_old_checkpoint
     resumed = refine(None, toy_fitness, params=params, rng=2, nodes=TOY,
                      run=RunOptions(out=out, checkpoint_every=3, resume=True))
     _same(whole, resumed)
+
+
+@pytest.mark.parametrize("survey", [6, -1, True, 1.5])
+def test_survey_must_be_a_neighbourhood_group(survey):
+    with pytest.raises(ConfigError, match="survey"):
+        RefineParams(survey=survey)
+
+
+def _search(params, seeds):
+    from llmgpbt.gp._engine import EvaluationCall
+    from llmgpbt.gp._refine import _Search
+
+    s = _Search(params, TOY, EvaluationCall(toy_fitness, False), map, params.budget)
+    s.seeds = [tuple(t) for t in seeds]
+    return s
+
+
+def _scanned_groups(s):
+    """The group of each batch the current scan gives, to its end (every neighbour marked as evaluated)."""
+    groups = []
+    while True:
+        batch = s.next_batch()
+        if not batch:
+            return groups
+        groups.append(s.scan_group)
+        s.values.update({t: [0.0] for t in batch})
+
+
+def test_surveys_scan_the_cheap_groups_then_the_deep_search_all():
+    from llmgpbt.gp._neighbourhood import LAST_GROUP
+
+    seeds = random_population(5, 4, TOY, random.Random(0))
+    s = _search(RefineParams(restarts=3, survey=1), seeds)
+    depths = []
+    for kicks in range(7):
+        s.kicks = kicks
+        depths.append(s.depth())
+    assert depths == [1, 1, 1, 1, LAST_GROUP, LAST_GROUP, LAST_GROUP]  # the first search and 3 restarts survey
+    assert _search(RefineParams(restarts=3, survey=1), seeds[:1]).depth() == LAST_GROUP  # nothing to survey
+    # a survey's batches never hold a neighbour of a later group
+    s.kicks, s.cur = 0, seeds[0]
+    s.new_scan()
+    groups = _scanned_groups(s)
+    assert groups and max(groups) <= 1
+
+
+def test_after_a_neutral_move_the_groups_its_equal_exhausted_are_skipped():
+    seeds = random_population(3, 6, TOY, random.Random(1))
+    s = _search(RefineParams(restarts=0), seeds)
+    s.cur = seeds[0]
+    s.new_scan()
+    s.scan_from = 3
+    seen = _scanned_groups(s)
+    assert seen and set(seen) <= {0, 3, 4, 5} and 0 in seen  # shrinking edits still first, then group 3 on

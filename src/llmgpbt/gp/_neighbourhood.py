@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import random
 from functools import lru_cache
-from typing import Iterator, Sequence, Union
+from typing import Callable, Iterator, Sequence, Union
 
 from ._operators import NodeSet
 
@@ -597,20 +597,24 @@ def _inline_factors(tree: Sequence[str], root: Nested, nodes: NodeSet) -> list[M
     return out
 
 
-def _groups(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> list[list[Move]]:
+def _group_makers(tree: Sequence[str], nodes: NodeSet) -> list[Callable[[], list[Move]]]:
     root = to_nested(tree)
-    groups = [_shrinking(root, nodes), _same_size(root, nodes), _exchanges(tree, root, nodes),
-              _growing(root, nodes), _grafting(root, nodes), _compound(tree, root, nodes)]
+    return [lambda: _shrinking(root, nodes), lambda: _same_size(root, nodes), lambda: _exchanges(tree, root, nodes),
+            lambda: _growing(root, nodes), lambda: _grafting(root, nodes), lambda: _compound(tree, root, nodes)]
 
-    for group in groups:
+
+def _shuffled_groups(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> Iterator[list[Move]]:
+    """The groups of edits in scan order, each listed and shuffled only when it is reached."""
+    for make in _group_makers(tree, nodes):
+        group = make()
         rng.shuffle(group)
-    return groups
+        yield group
 
 
 def moves(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> list[Move]:
     """Every edit of ``tree``: shrinking edits first, then size-keeping, exchanges, growing, grafts, compound
     edits; each group shuffled."""
-    return [m for group in _groups(tree, nodes, rng) for m in group]
+    return [m for group in _shuffled_groups(tree, nodes, rng) for m in group]
 
 
 def neighbours(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> Iterator[tuple[int, tuple[str, ...]]]:
@@ -619,10 +623,11 @@ def neighbours(tree: Sequence[str], nodes: NodeSet, rng: random.Random) -> Itera
     ``group`` is the index in :data:`GROUPS`: 0 for shrinking edits, 1 for size-keeping ones, 2 for
     exchanges (of two subtrees; lifts and merges of guards; :func:`reassign`; an inline followed by a factor),
     3 for growing edits, 4 for two-action grafts, 5 for compound edits (:func:`rotate_leaves`, merges across
-    siblings, a lift followed by a merge).
+    siblings, a lift followed by a merge).  A group is listed (and ``rng`` drawn for its order) only when
+    the iteration reaches it: most scans stop early, and the later groups are the large ones.
     """
     seen = {tuple(tree)}
-    for g, group in enumerate(_groups(tree, nodes, rng)):
+    for g, group in enumerate(_shuffled_groups(tree, nodes, rng)):
         for move in group:
             t = apply_move(tree, nodes, move)
             if t is not None and t not in seen:

@@ -8,8 +8,11 @@ better than the current tree by more than half the ``tie`` is taken at
 once; when a batch brings no improvement but a neighbour as good as the
 level of the last improvement (within ``tie``), the search steps onto it
 (neutral move; the level stays, so noise cannot make the walk drift
-down).  At a local optimum (the whole neighbourhood seen) the search
-restarts from the next best initial trees, then is kicked: a crossover of
+down).  The first local searches (from the best initial tree, then from
+each of the next ``restarts`` best) are surveys: they scan only the
+cheap groups up to ``survey``; the deep search from the best tree they
+found scans every group.  At a local optimum after that (the whole
+neighbourhood seen) the search is kicked: a crossover of
 the best tree with an elite or initial tree or an earlier local optimum, or
 a few random edits.  No
 better tree for ``patience`` episodes, and for at least as many episodes as
