@@ -36,7 +36,7 @@ import math
 import random
 import time
 from dataclasses import asdict, dataclass
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 from .._errors import ConfigError
 from ._engine import EvaluationCall, GPResult, MapFn, tree_seed
@@ -232,17 +232,25 @@ class _Search:
                 self._stats.pop(t, None)
                 self.episodes += 1
                 self.born.setdefault(t, self.episodes)
-            for t in dict.fromkeys(t for t, _ in jobs):
-                self.remember(t)
+            self.remember_all(dict.fromkeys(t for t, _ in jobs))
         if short:
             raise _Budget()
 
     def remember(self, t: TokenTree) -> None:
         """Keep ``t`` among the elite (the best ``elite`` trees by :meth:`key`)."""
-        self.elite[t] = None
-        if len(self.elite) > self.p.elite:
-            worst = min(self.elite, key=self.key)
-            del self.elite[worst]
+        self.remember_all((t,))
+
+    def remember_all(self, trees: Iterable[TokenTree]) -> None:
+        """:meth:`remember` each of ``trees`` in turn; the ranks are computed once (no episode comes in between)."""
+        keys: dict[TokenTree, float] | None = None
+        for t in trees:
+            self.elite[t] = None
+            if len(self.elite) > self.p.elite:
+                if keys is None:
+                    keys = {e: self.key(e) for e in self.elite}
+                elif t not in keys:
+                    keys[t] = self.key(t)
+                del self.elite[min(self.elite, key=keys.__getitem__)]
 
     # ---------------------------------------------------------- local search
     def new_scan(self) -> None:
