@@ -49,8 +49,10 @@ def _canonical(obj: Any) -> bytes:
     return json.dumps(obj, sort_keys=True).encode()
 
 
-def _checksum(state: Mapping[str, Any], digests: Mapping[str, str]) -> str:
-    h = hashlib.sha256(_canonical({k: v for k, v in state.items() if k != "checksum"}))
+def _checksum(state: Mapping[str, Any], digests: Mapping[str, str], body: bytes | None = None) -> str:
+    """SHA-256 over the canonical JSON of ``state`` without its checksum (``body``, when already made) and the
+    digests of the files it points into."""
+    h = hashlib.sha256(body if body is not None else _canonical({k: v for k, v in state.items() if k != "checksum"}))
     for name in sorted(digests):
         h.update(f"\0{name}\0{digests[name]}".encode())
     return h.hexdigest()
@@ -343,9 +345,12 @@ class RunFiles:
         full = dict(state, version=CHECKPOINT_VERSION, offsets=offsets, journal_tail=tail,
                     settings_sha256=self._settings_sha)
         digests = {n: (self._hashes[n].hexdigest() if offsets[n] is not None else _sha256(b"")) for n in offsets}
-        full["checksum"] = _checksum(full, digests)
-        # plain JSON, not pickle: a run folder can be shared and resumed without trusting code in it
-        atomic_write(self.dir / self.CHECKPOINT, json.dumps(full).encode())
+        # plain JSON, not pickle: a run folder can be shared and resumed without trusting code in it.  The file
+        # is the canonical form the checksum is taken over, with the checksum added at its end: one
+        # serialisation of a state that grows with the run, not two (the reader re-canonicalises what it parsed)
+        body = _canonical(full)
+        checksum = _checksum(full, digests, body)
+        atomic_write(self.dir / self.CHECKPOINT, body[:-1] + f', "checksum": "{checksum}"}}'.encode())
         if final:
             self._drop_journal()
 
