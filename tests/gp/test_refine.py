@@ -295,3 +295,15 @@ def test_after_a_neutral_move_the_groups_its_equal_exhausted_are_skipped():
     s.scan_from = 3
     seen = _scanned_groups(s)
     assert seen and set(seen) <= {0, 3, 4, 5} and 0 in seen  # shrinking edits still first, then group 3 on
+
+
+def test_a_checkpoint_over_the_read_cap_is_refused_with_the_reason(tmp_path, monkeypatch):
+    from llmgpbt.gp import _records
+
+    out = str(tmp_path / "o")
+    with pytest.raises(_Stop):
+        refine(None, toy_fitness, params=SMALL, rng=3, nodes=TOY,
+               run=RunOptions(out=out, checkpoint_every=2, progress=_kill_after(6)))
+    monkeypatch.setattr(_records, "MAX_CHECKPOINT_BYTES", 100)
+    with pytest.raises(ConfigError, match="the most this version reads"):
+        refine(None, toy_fitness, params=SMALL, rng=3, nodes=TOY, run=RunOptions(out=out, resume=True))

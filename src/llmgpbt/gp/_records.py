@@ -205,7 +205,8 @@ class RunFiles:
         path = self.dir / self.CHECKPOINT
         try:
             if path.stat().st_size > MAX_CHECKPOINT_BYTES:
-                raise ValueError(f"larger than {MAX_CHECKPOINT_BYTES} bytes: not a checkpoint of this program")
+                raise ValueError(f"larger than {MAX_CHECKPOINT_BYTES} bytes, the most this version reads (a "
+                                 f"refinement search reaches it after about 800,000 episodes; see docs/reliability.md)")
             state = json.loads(path.read_text())
         except (OSError, ValueError) as exc:
             raise ConfigError(f"cannot read checkpoint {path}: {exc}") from None
