@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from llmgpbt.gp import NodeSet, mutate, random_tree
 from llmgpbt.gp._neighbourhood import (
+    _inlines,
     apply_move,
     delete_subtree,
     exchange_subtrees,
@@ -137,6 +138,33 @@ def test_factor_takes_a_common_last_or_first_leaf_out_of_branches():
     assert factor_leaf(tree, NODES, (1,), "c", True) == t("s( up f( s( x? a ) s( y? b ) ) c )")
     assert factor_leaf(t("f( s( a x? b ) s( a y? c ) )"), NODES, (), "a", False) == t("s( a f( s( x? b ) s( y? c ) ) )")
     assert factor_leaf(tree, NODES, (1,), "a", True) is None  # only one branch ends with it
+
+
+@st.composite
+def fallbacks_of_guarded_sequences(draw):
+    """``f( s( A c? B ) C D ... )`` with random subtrees: every shape the inline edit applies to."""
+    rng = random.Random(draw(st.integers(0, 2**32)))
+    part = lambda: list(random_tree(draw(st.integers(1, 4)), NODES, rng))  # noqa: E731
+    seq = ["s(", *part(), draw(st.sampled_from(NODES.conditions)), *part(), ")"]
+    rest = [tok for _ in range(draw(st.integers(1, 3))) for tok in part()]
+    tree = tuple(["f(", *seq, *rest, ")"])
+    return tree if NODES.is_valid(tree) else tuple(["f(", *seq, "a", ")"])
+
+
+@settings(max_examples=150, deadline=None)
+@given(fallbacks_of_guarded_sequences())
+def test_inline_and_inline_then_factor_give_valid_new_trees_and_leave_their_input(tree):
+    given_list = list(tree)
+    found = _inlines(to_nested(tree))
+    assert found  # the drawn shape always has one
+    for move in found:
+        out = apply_move(given_list, NODES, move)
+        assert given_list == list(tree)
+        if out is not None:
+            assert NODES.is_valid(out) and out != tree
+    for g, n in neighbours(given_list, NODES, random.Random(0)):
+        assert NODES.is_valid(n)
+    assert given_list == list(tree)
 
 
 def test_inline_moves_the_alternatives_to_where_a_condition_fails():
