@@ -34,7 +34,8 @@ from llmgpbt.gp._neighbourhood import (
 )
 
 NODES = NodeSet(("a", "b", "c", "up"), ("x?", "y?"))
-OPERATORS = ("delete", "unwrap", "replace", "insert", "move", "hoist", "factor", "inline", "swap", "exchange", "lift",
+# every kind a scan lists as a move of its own ("inline" only comes inside a chain: its own test below)
+OPERATORS = ("delete", "unwrap", "replace", "insert", "move", "hoist", "factor", "swap", "exchange", "lift",
              "merge", "wrap", "pair", "rotate", "reassign", "chain")
 
 
