@@ -6,9 +6,10 @@
 from __future__ import annotations
 
 import csv
-import statistics
 import sys
 from pathlib import Path
+
+from refine import _median_reached  # bench/refine.py: the one home of the issue's median
 
 
 def _num(text: str, digits: int = 0) -> str:
@@ -18,10 +19,8 @@ def _num(text: str, digits: int = 0) -> str:
 
 
 def _median_all(values: list[str]) -> str:
-    # the issue's median over every run: a run that never reached the threshold counts as infinitely many episodes
-    xs = sorted(float(v) if v not in ("", "None", "nan") else float("inf") for v in values)
-    med = statistics.median(xs) if xs else float("inf")
-    return "-" if med == float("inf") else f"{med:,.0f}"
+    """The issue's median over every run, as bench/refine.py counts it (never reached: infinitely many)."""
+    return _median_reached([None if v in ("", "None", "nan") else float(v) for v in values])
 
 
 def main(path: str) -> None:
